@@ -1,0 +1,78 @@
+"""Force-tracking metrics: plain functions of sampled signals (t [s], f [N], f_d [N])."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _window(t: np.ndarray, t_start: float, t_end: float | None) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    mask = t >= t_start
+    if t_end is not None:
+        mask &= t <= t_end
+    if not mask.any():
+        raise ValueError(f"window [{t_start}, {t_end}] s holds no sample of t in [{t[0]}, {t[-1]}]")
+    return mask
+
+
+def mse(
+    t: np.ndarray, f: np.ndarray, f_d: float, t_start: float = 0.0, t_end: float | None = None
+) -> float:
+    """Mean square force error mean((f - f_d)^2) [N^2] over samples with t_start <= t <= t_end."""
+    mask = _window(t, t_start, t_end)
+    err = np.asarray(f, dtype=float)[mask] - f_d
+    return float(np.mean(err**2))
+
+
+def peak_overshoot(f: np.ndarray, f_d: float) -> float:
+    """max(f) - f_d [N], or 0 if f never exceeds f_d."""
+    return float(max(np.max(np.asarray(f, dtype=float)) - f_d, 0.0))
+
+
+def settling_time(t: np.ndarray, f: np.ndarray, f_d: float, band: float = 0.02) -> float | None:
+    """First time after which |f - f_d| <= band |f_d| holds to the end; None if the last
+    sample is outside the band (not settled)."""
+    t = np.asarray(t, dtype=float)
+    outside = np.abs(np.asarray(f, dtype=float) - f_d) > band * abs(f_d)
+    if not outside.any():
+        return float(t[0])
+    last = int(np.flatnonzero(outside)[-1])
+    if last == len(t) - 1:
+        return None
+    return float(t[last + 1])
+
+
+def fluctuation_band(
+    t: np.ndarray, f: np.ndarray, t_start: float, t_end: float | None = None
+) -> dict[str, float]:
+    """min, max, width = max - min, mean and std of f [N] over t_start <= t <= t_end."""
+    seg = np.asarray(f, dtype=float)[_window(t, t_start, t_end)]
+    lo, hi = float(seg.min()), float(seg.max())
+    return {
+        "min": lo,
+        "max": hi,
+        "width": hi - lo,
+        "mean": float(seg.mean()),
+        "std": float(seg.std()),
+    }
+
+
+def tracking_metrics(
+    t: np.ndarray, f: np.ndarray, f_d: float, steady_fraction: float = 0.5
+) -> dict:
+    """All metrics of one run. MSE over the whole run (as Table 2 is read here) and over the
+    steady window, the last ``steady_fraction`` of the run; the band is over that window too."""
+    if not 0.0 < steady_fraction <= 1.0:
+        raise ValueError(f"steady_fraction = {steady_fraction!r} must lie in (0, 1]")
+    t = np.asarray(t, dtype=float)
+    t_steady = t[-1] - steady_fraction * (t[-1] - t[0])
+    over = peak_overshoot(f, f_d)
+    return {
+        "mse": mse(t, f, f_d),
+        "mse_steady": mse(t, f, f_d, t_start=t_steady),
+        "peak_overshoot": over,
+        "peak_overshoot_pct": 100.0 * over / f_d if f_d else 0.0,
+        "settling_time_2pct": settling_time(t, f, f_d, 0.02),
+        "steady_band": fluctuation_band(t, f, t_steady),
+        "windows": {"mse": [float(t[0]), float(t[-1])], "steady": [float(t_steady), float(t[-1])]},
+    }

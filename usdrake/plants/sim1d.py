@@ -1,0 +1,61 @@
+"""The 1-D simulated plant: inner position servo + skin spring (eq. 7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+
+from usdrake.scenario import Scenario
+from usdrake.systems import PositionServo1D, SkinContact1D, SurfaceProfile
+
+
+@dataclass
+class PlantPorts:
+    """Ports every plant exports, whatever it is (1-D sim, 3-D arm, LCM hardware).
+
+    ``x_d`` (input) [m]: commanded probe position along the probe axis, away from the body.
+    ``x`` [m]: measured probe position. ``f_c`` [N]: normal contact force on the probe,
+    positive pressing (what the controller consumes). ``x_e`` [m]: true surface position
+    (ground truth, sim only; None on hardware).
+    """
+
+    x_d: InputPort
+    x: OutputPort
+    f_c: OutputPort
+    x_e: OutputPort | None = None
+
+
+def surface_profile(scenario: Scenario) -> SurfaceProfile:
+    """x_e(t) of the scenario's surface."""
+    return SurfaceProfile(
+        shape=scenario.surface,
+        x_e0=scenario.x_e0,
+        slope_rate=scenario.slope_rate,
+        amplitude=scenario.sine_amplitude,
+        frequency=scenario.sine_frequency,
+    )
+
+
+def add_sim1d_plant(builder: DiagramBuilder, scenario: Scenario) -> PlantPorts:
+    """PositionServo1D -> SkinContact1D, wired; returns the plant's ports."""
+    servo = builder.AddNamedSystem(
+        "servo",
+        PositionServo1D(
+            scenario.servo,
+            scenario.servo_bandwidth_hz,
+            scenario.servo_damping,
+            scenario.x0,
+            scenario.v0,
+        ),
+    )
+    contact = builder.AddNamedSystem(
+        "skin_contact", SkinContact1D(scenario.k_e, surface_profile(scenario))
+    )
+    builder.Connect(servo.get_output_port(), contact.get_input_port())
+    return PlantPorts(
+        x_d=servo.get_input_port(),
+        x=servo.get_output_port(),
+        f_c=contact.GetOutputPort("f_c"),
+        x_e=contact.GetOutputPort("x_e"),
+    )

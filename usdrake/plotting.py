@@ -1,0 +1,71 @@
+"""Matplotlib figures of runs (Agg backend when no display)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg") if not matplotlib.get_backend().lower().startswith(
+    ("module://", "qt", "tk")
+) else None
+import matplotlib.pyplot as plt  # noqa: E402
+
+from usdrake.simulate import Result  # noqa: E402
+
+
+def plot_run(result: Result, path: str | Path | None = None):
+    """Force, position and estimates of one run."""
+    s, t = result.signals, result.t
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    ax[0].plot(t, s["f_c"], label="f_c")
+    ax[0].axhline(result.scenario.f_d, color="k", ls="--", lw=0.8, label="f_d")
+    ax[0].set_ylabel("force [N]")
+    ax[0].legend()
+    for name in ("x", "x_d", "x_r_hat", "x_e", "x_e_hat"):
+        ax[1].plot(t, 1e3 * s[name], label=name, ls="--" if name == "x_e" else "-")
+    ax[1].set_ylabel("position [mm]")
+    ax[1].legend(ncol=5, fontsize=8)
+    ax[2].plot(t, s["k_e_hat"], label="k_e_hat")
+    ax[2].axhline(result.scenario.k_e, color="k", ls="--", lw=0.8, label="k_e (true)")
+    ax[2].set_ylabel("stiffness [N/m]")
+    ax[2].set_xlabel("t [s]")
+    ax[2].legend()
+    sc = result.scenario
+    fig.suptitle(f"{sc.controller.upper()} on {sc.surface} surface ({sc.estimator} estimator)")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def plot_force_comparison(
+    results: Sequence[Result],
+    title: str,
+    path: str | Path | None = None,
+    zoom_collision: tuple[float, float] = (0.0, 1.0),
+):
+    """The paper's Fig. 11-13 layout: force of several controllers, whole run, collision
+    phase and steady phase (last half) side by side."""
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
+    f_d = results[0].scenario.f_d
+    t_end = results[0].t[-1]
+    spans = ((results[0].t[0], t_end), zoom_collision, (t_end / 2, t_end))
+    names = ("whole run", "contact collision phase", "steady-state contact phase")
+    for a, (lo, hi), name in zip(ax, spans, names, strict=True):
+        for r in results:
+            m = (r.t >= lo) & (r.t <= hi)
+            a.plot(r.t[m], r.signals["f_c"][m], label=r.scenario.controller.upper())
+        a.axhline(f_d, color="k", ls="--", lw=0.8)
+        a.set_title(name)
+        a.set_xlabel("t [s]")
+    ax[0].set_ylabel("f_c [N]")
+    ax[0].legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig

@@ -1,0 +1,231 @@
+"""Typed scenario for the 1-D force-tracking loop (paper section 4, Table 1).
+
+Coordinates (used everywhere in the 1-D model): ``x`` is the probe tip position along the
+probe axis, positive *away* from the body (up). The skin surface is at ``x_e``; the probe is
+in contact when ``x < x_e`` and the contact force ``f_c = k_e (x_e - x) >= 0`` (eq. 7) is the
+compressive force the skin exerts on the probe, positive when the probe presses.
+
+A scenario is a plain dataclass so it can be written in YAML and loaded with pydrake's
+``yaml_load_typed``; every field is validated by :meth:`Scenario.validate`, which raises
+:class:`ScenarioError` naming the field, its value and the allowed range.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+CONTROLLERS = ("ac", "aac", "iaac")
+SURFACES = ("flat", "slope", "sine")
+SERVOS = ("ideal", "second_order")
+ESTIMATORS = ("paper", "rls")
+CONTACTS = ("spring",)
+
+
+class ScenarioError(ValueError):
+    """A scenario field has a value outside its allowed range."""
+
+
+@dataclass
+class Scenario:
+    """One run of the 1-D loop. Defaults: paper Table 1 and section 4 (f_d = 20 N, T = 2 ms).
+
+    Values the paper does not state (true ``k_e``, surface motion, initial probe state,
+    duration) are this project's documented choices; see ``usdrake paper``'s report.
+    """
+
+    # --- controller (section 3) ---
+    controller: str = "iaac"
+    """``ac`` (eq. 9, fixed x_r), ``aac`` (eq. 9 + estimator eq. 31-33), ``iaac`` (eq. 34)."""
+    m: float = 4.0
+    """Admittance mass m [kg] (Table 1)."""
+    b: float = 450.0
+    """Admittance damping b [N s/m] (Table 1)."""
+    k: float = 1000.0
+    """Admittance stiffness k [N/m] (Table 1)."""
+    k_i: float = 0.2
+    """Integral gain of the force error k_i [1/s] (eq. 34, Table 1); used by ``iaac`` only."""
+    f_d: float = 20.0
+    """Desired contact force f_d [N] (section 4.1)."""
+    time_step: float = 0.002
+    """Controller period T [s] (section 4); 0 is invalid, use ``continuous: true`` instead."""
+    integrate_in_contact_only: bool = False
+    """Anti-windup (this project): integrate f_e only while f_c > contact_threshold. False is
+    eq. 34 as written, whose integral also runs in free space (f_e = -f_d there)."""
+    continuous: bool = False
+    """Continuous-time controller states instead of the sampled (ZOH) controller."""
+
+    # --- adaptive estimator (eq. 20-33) ---
+    estimator: str = "paper"
+    """``paper`` (gradient law eq. 31-32) or ``rls`` (recursive least squares, this project)."""
+    alpha: float = 1.0
+    """Adaptation gain of k_e_hat, alpha = 1/r_1 (eq. 32, Table 1)."""
+    beta: float = 1.0
+    """Adaptation gain of x_e_hat, beta = 1/r_2 (eq. 31, Table 1)."""
+    k_e_hat0: float = 1000.0
+    """Initial stiffness estimate k_e_hat(0) [N/m] (Table 1)."""
+    x_e_hat0: float = 0.0
+    """Initial surface estimate x_e_hat(0) [m]. Table 1 says -0.2 m; see the paper report."""
+    contact_threshold: float = 0.5
+    """|f_c| [N] above which the probe counts as in contact (gates k_e_hat adaptation)."""
+    k_e_hat_min: float = 100.0
+    """Lower projection bound of k_e_hat [N/m]; keeps eq. 31/33 away from division by 0."""
+    k_e_hat_max: float = 1.0e6
+    """Upper projection bound of k_e_hat [N/m]."""
+    rls_noise_var: float = 0.1
+    """RLS force measurement variance r [N^2] (``estimator: rls``)."""
+    rls_q_f: float = 25.0
+    """RLS drift rate of f_0 = k_e (x_e - x_ref) [N^2/s], ~ (k_e v_surface)^2: 5 N/s."""
+    rls_q_k: float = 1.0e4
+    """RLS drift rate of k_e [(N/m)^2/s]."""
+    rls_p0_k: float = 1.0e6
+    """RLS initial variance of k_e [(N/m)^2] (1000 N/m standard deviation)."""
+    rls_p0_f: float = 1.0e2
+    """RLS initial variance of the force offset [N^2]."""
+
+    # --- environment (eq. 7) ---
+    contact: str = "spring"
+    """Contact model: ``spring`` (eq. 7)."""
+    k_e: float = 2000.0
+    """True skin stiffness k_e [N/m] (not stated in the paper; unknown to the controller)."""
+    x_e0: float = 0.0
+    """Surface position at t = 0 [m] (section 4.1: x_e = 0)."""
+    surface: str = "flat"
+    """``flat`` (x_e = x_e0), ``slope`` (x_e0 + slope_rate t), ``sine`` (x_e0 + A sin 2 pi f t)."""
+    slope_rate: float = 0.002
+    """Surface velocity on the slope [m/s]: a 10 mm/s scan over a 1:5 (11.3 deg) incline."""
+    sine_amplitude: float = 0.003
+    """Sine surface amplitude A [m]."""
+    sine_frequency: float = 0.5
+    """Sine surface frequency f [Hz]: a 10 mm/s scan over 20 mm-wavelength undulations."""
+
+    # --- robot inner position loop ---
+    servo: str = "ideal"
+    """``ideal`` (x = x_d, the paper's assumption) or ``second_order``."""
+    servo_bandwidth_hz: float = 20.0
+    """Natural frequency of the second-order servo [Hz]."""
+    servo_damping: float = 0.9
+    """Damping ratio of the second-order servo [-]."""
+
+    # --- run ---
+    x0: float = 0.002
+    """Initial probe position [m] (2 mm above the surface)."""
+    v0: float = 0.0
+    """Initial probe velocity [m/s]."""
+    duration: float = 10.0
+    """Simulated time [s]."""
+
+    def validate(self) -> Scenario:
+        """Check every field; raise :class:`ScenarioError` naming the first bad one."""
+        _choice("controller", self.controller, CONTROLLERS)
+        _choice("estimator", self.estimator, ESTIMATORS)
+        _choice("surface", self.surface, SURFACES)
+        _choice("servo", self.servo, SERVOS)
+        _choice("contact", self.contact, CONTACTS)
+        _range("m", self.m, 1e-6, None, "the admittance mass must be positive")
+        _range("b", self.b, 1e-9, None, "the admittance damping must be positive")
+        _range("k", self.k, 0.0, None, "a negative admittance stiffness is unstable")
+        _range("k_i", self.k_i, 0.0, None, "a negative integral gain is unstable")
+        _range("f_d", self.f_d, 0.0, 200.0, "f_d is a pressing force, at most 200 N here")
+        _range("time_step", self.time_step, 1e-6, 0.1, "the controller period")
+        _range("alpha", self.alpha, 0.0, None, "alpha = 1/r_1 > 0 (eq. 26)")
+        _range("beta", self.beta, 0.0, None, "beta = 1/r_2 > 0 (eq. 26)")
+        _range("k_e_hat_min", self.k_e_hat_min, 1e-9, None, "k_e_hat divides in eq. 31, 33")
+        _range("k_e_hat_max", self.k_e_hat_max, self.k_e_hat_min, None, "above k_e_hat_min")
+        _range("k_e_hat0", self.k_e_hat0, self.k_e_hat_min, self.k_e_hat_max, "the bounds")
+        _range("contact_threshold", self.contact_threshold, 0.0, None, "a force magnitude")
+        _range("rls_noise_var", self.rls_noise_var, 1e-12, None, "a variance")
+        _range("rls_q_f", self.rls_q_f, 0.0, None, "a variance rate")
+        _range("rls_q_k", self.rls_q_k, 0.0, None, "a variance rate")
+        _range("rls_p0_k", self.rls_p0_k, 1e-12, None, "a variance")
+        _range("rls_p0_f", self.rls_p0_f, 1e-12, None, "a variance")
+        _range("k_e", self.k_e, 1e-6, None, "the skin stiffness must be positive")
+        _range("slope_rate", self.slope_rate, -1.0, 1.0, "a surface velocity in m/s")
+        _range("sine_amplitude", self.sine_amplitude, 0.0, 0.1, "a surface amplitude in m")
+        _range("sine_frequency", self.sine_frequency, 0.0, 50.0, "a frequency in Hz")
+        _range("servo_bandwidth_hz", self.servo_bandwidth_hz, 1e-3, 1e4, "in Hz")
+        _range("servo_damping", self.servo_damping, 1e-3, 10.0, "a damping ratio")
+        _range("duration", self.duration, 1e-6, 3600.0, "simulated seconds")
+        for name in ("x_e_hat0", "x_e0", "x0", "v0"):
+            _range(name, getattr(self, name), -10.0, 10.0, "a position/velocity in m, m/s")
+        return self
+
+    @property
+    def k_i_effective(self) -> float:
+        """k_i as the controller uses it: 0 for ``ac`` and ``aac`` (eq. 9), else ``k_i``."""
+        return self.k_i if self.controller == "iaac" else 0.0
+
+    @property
+    def period(self) -> float | None:
+        """Controller period, or ``None`` for continuous-time controller states."""
+        return None if self.continuous else self.time_step
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes).validate()
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ScenarioError(f"{name} = {value!r} is not one of {', '.join(allowed)}")
+
+
+def _range(name: str, value: Any, lo: float | None, hi: float | None, why: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(f"{name} = {value!r} must be a number")
+    if not math.isfinite(value):
+        raise ScenarioError(f"{name} = {value!r} must be finite")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        raise ScenarioError(f"{name} = {value!r} is outside [{lo_s}, {hi_s}]: {why}")
+
+
+def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario from YAML (unknown fields are an error), apply ``field=value`` overrides
+    (values parsed as YAML scalars) and validate."""
+    scenario = Scenario()
+    if path is not None:
+        try:
+            scenario = yaml_load_typed(
+                schema=Scenario, filename=str(path), defaults=copy.deepcopy(scenario)
+            )
+        except RuntimeError as err:
+            raise ScenarioError(f"{path}: {err}") from err
+    return apply_overrides(scenario, overrides or [])
+
+
+def apply_overrides(scenario: Scenario, overrides: list[str]) -> Scenario:
+    """Apply ``field=value`` strings (``--set`` on the command line) and validate."""
+    fields = {f.name: f for f in dataclasses.fields(Scenario)}
+    changes: dict[str, Any] = {}
+    for item in overrides:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ScenarioError(f"--set {item!r}: expected field=value")
+        if name not in fields:
+            raise ScenarioError(f"--set {item!r}: unknown field {name!r}")
+        value = yaml.safe_load(text)
+        default = getattr(Scenario(), name)
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if type(value) is not type(default):
+            raise ScenarioError(f"{name} = {text!r} must be of type {type(default).__name__}")
+        changes[name] = value
+    return dataclasses.replace(scenario, **changes).validate()
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """YAML text of a scenario (round-trips through :func:`load_scenario`)."""
+    return yaml.safe_dump(scenario.to_dict(), sort_keys=False)

@@ -1,0 +1,63 @@
+"""Run one scenario: Simulator, logger, metrics."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from tqdm.auto import tqdm
+
+from usdrake.analysis.metrics import tracking_metrics
+from usdrake.diagram import LOG_SIGNALS, build_diagram
+from usdrake.scenario import Scenario
+
+
+@dataclass
+class Result:
+    """Logged signals (name -> array, see ``LOG_SIGNALS``) and metrics of one run."""
+
+    scenario: Scenario
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    metrics: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    def to_json(self, path: str | Path) -> None:
+        data = {
+            "metrics": self.metrics,
+            "scenario": self.scenario.to_dict(),
+            "wall_time_s": self.wall_time,
+        }
+        Path(path).write_text(json.dumps(data, indent=2))
+
+    def to_csv(self, path: str | Path) -> None:
+        cols = np.column_stack([self.t] + [self.signals[n] for n in LOG_SIGNALS])
+        np.savetxt(path, cols, delimiter=",", header="t," + ",".join(LOG_SIGNALS), comments="")
+
+
+def simulate(scenario: Scenario, progress: bool = False) -> Result:
+    """Simulate ``scenario`` for its duration; returns signals sampled every time_step."""
+    import time
+
+    handles = build_diagram(scenario)
+    simulator = Simulator(handles.diagram)
+    if scenario.continuous or scenario.servo != "ideal":
+        cfg = simulator.get_mutable_integrator()
+        cfg.set_maximum_step_size(min(scenario.time_step, 1e-3))
+    start = time.perf_counter()
+    simulator.Initialize()
+    chunks = 100 if progress else 1
+    for i in tqdm(range(1, chunks + 1), disable=not progress, desc="simulate", unit="%"):
+        simulator.AdvanceTo(scenario.duration * i / chunks)
+    wall = time.perf_counter() - start
+    log = handles.logger.FindLog(simulator.get_context())
+    t, data = log.sample_times(), log.data()
+    signals = {name: data[i].copy() for i, name in enumerate(LOG_SIGNALS)}
+    metrics = tracking_metrics(t, signals["f_c"], scenario.f_d)
+    metrics["final_k_e_hat"] = float(signals["k_e_hat"][-1])
+    metrics["final_x_e_hat"] = float(signals["x_e_hat"][-1])
+    metrics["final_x_e"] = float(signals["x_e"][-1])
+    return Result(scenario, t, signals, metrics, wall)

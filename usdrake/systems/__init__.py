@@ -1,0 +1,21 @@
+"""One Drake LeafSystem per concept; each is a TemplateSystem (float and AutoDiffXd)."""
+
+from usdrake.systems.adaptive_estimator import AdaptiveEstimator, AdaptiveEstimator_
+from usdrake.systems.integral_admittance import IntegralAdmittance, IntegralAdmittance_
+from usdrake.systems.position_servo import PositionServo1D, PositionServo1D_
+from usdrake.systems.rls_estimator import RlsEstimator, RlsEstimator_
+from usdrake.systems.skin_contact import SkinContact1D, SkinContact1D_, SurfaceProfile
+
+__all__ = [
+    "AdaptiveEstimator",
+    "AdaptiveEstimator_",
+    "IntegralAdmittance",
+    "IntegralAdmittance_",
+    "PositionServo1D",
+    "PositionServo1D_",
+    "RlsEstimator",
+    "RlsEstimator_",
+    "SkinContact1D",
+    "SkinContact1D_",
+    "SurfaceProfile",
+]

@@ -1,0 +1,155 @@
+"""AdaptiveEstimator: online estimates of skin stiffness and position, eq. 20-33."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+
+def clamp(value, lo: float, hi: float):
+    """min(max(value, lo), hi) for float or AutoDiffXd (keeps the derivatives inside)."""
+    if value < lo:
+        return lo + 0.0 * value
+    if value > hi:
+        return hi + 0.0 * value
+    return value
+
+
+@TemplateSystem.define("AdaptiveEstimator_")
+def AdaptiveEstimator_(T):
+    class Impl(LeafSystem_[T]):
+        """Gradient estimator of the paper, eq. 21-33; with ``adapt=False`` it holds the
+        initial estimates (plain admittance control, AC, with x_r = x_e_hat0 - f_d/k_e_hat0).
+
+        Names (x positive away from the body, as in eq. 7):
+        ``k_e_hat`` [N/m], ``x_e_hat`` [m]: estimates of the skin stiffness and position;
+        ``f_c_hat = k_e_hat (x_e_hat - x)`` the predicted contact force (eq. 21);
+        ``e = f_c_hat - f_c`` its error (eq. 22-23). In contact (f_c > contact_threshold):
+
+            k_e_hat' = alpha x e                                          (eq. 32)
+            x_e_hat' = -(e / k_e_hat) (alpha x x_e_hat + beta)            (eq. 31)
+
+        Output ``x_r_hat = x_e_hat - f_d / k_e_hat`` [m] (eq. 33), the reference position.
+
+        Out of contact (the paper is silent; this project's choice): k_e_hat is frozen, since
+        it is unobservable without force (eq. 32 would let it drift with x). The prediction
+        uses the unilateral model of eq. 7, f_c_hat = k_e_hat max(0, x_e_hat - x), and only
+        x_e_hat adapts, by eq. 31 without the k_e_hat term, x_e_hat' = -beta e / k_e_hat: a
+        surface estimate above the probe is lowered towards it (no force was measured there),
+        a free-space estimate consistent with no force is left alone. k_e_hat is projected
+        onto [k_e_hat_min, k_e_hat_max] so eq. 31 and 33 never divide by ~0.
+
+        Inputs: ``f_c`` [N] measured contact force (>= 0 pressing), ``x`` [m] measured probe
+        position, ``f_d`` [N] desired force. Outputs: ``x_r_hat`` [m], ``estimates`` =
+        [k_e_hat, x_e_hat]. State [k_e_hat, x_e_hat]: discrete (forward Euler at
+        ``time_step``, as a sampled implementation runs it) or continuous when None.
+        """
+
+        def _construct(
+            self,
+            k_e_hat0: float = 1000.0,
+            x_e_hat0: float = 0.0,
+            alpha: float = 1.0,
+            beta: float = 1.0,
+            adapt: bool = True,
+            contact_threshold: float = 0.5,
+            k_e_hat_min: float = 100.0,
+            k_e_hat_max: float = 1.0e6,
+            time_step: float | None = 0.002,
+            converter=None,
+        ) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            if not 0.0 < k_e_hat_min <= k_e_hat0 <= k_e_hat_max:
+                raise ValueError(
+                    f"k_e_hat0 = {k_e_hat0!r} must lie in [k_e_hat_min, k_e_hat_max] = "
+                    f"[{k_e_hat_min!r}, {k_e_hat_max!r}] with k_e_hat_min > 0"
+                )
+            if not (alpha >= 0.0 and beta >= 0.0):
+                raise ValueError(f"alpha = {alpha!r}, beta = {beta!r} must be >= 0 (eq. 26)")
+            if time_step is not None and not time_step > 0.0:
+                raise ValueError(f"time_step = {time_step!r} must be > 0 s, or None (continuous)")
+            self.params = dict(
+                k_e_hat0=k_e_hat0,
+                x_e_hat0=x_e_hat0,
+                alpha=alpha,
+                beta=beta,
+                adapt=adapt,
+                contact_threshold=contact_threshold,
+                k_e_hat_min=k_e_hat_min,
+                k_e_hat_max=k_e_hat_max,
+                time_step=time_step,
+            )
+            self.alpha, self.beta, self.adapt = float(alpha), float(beta), bool(adapt)
+            self.contact_threshold = float(contact_threshold)
+            self.k_min, self.k_max = float(k_e_hat_min), float(k_e_hat_max)
+            self.time_step = time_step
+            self.f_c_port = self.DeclareVectorInputPort("f_c", 1)
+            self.x_port = self.DeclareVectorInputPort("x", 1)
+            self.f_d_port = self.DeclareVectorInputPort("f_d", 1)
+            s0 = BasicVector_[T]([k_e_hat0, x_e_hat0])
+            if time_step is None:
+                self.DeclareContinuousState(s0)
+                state_ticket = self.xc_ticket()
+            else:
+                self.DeclareDiscreteState(s0)
+                if adapt:
+                    self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+                state_ticket = self.xd_ticket()
+            f_d_ticket = self.input_port_ticket(self.f_d_port.get_index())
+            self.DeclareVectorOutputPort(
+                "x_r_hat", 1, self._calc_x_r_hat, prerequisites_of_calc={state_ticket, f_d_ticket}
+            )
+            self.DeclareVectorOutputPort(
+                "estimates", 2, self._calc_estimates, prerequisites_of_calc={state_ticket}
+            )
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, **other.params, converter=converter)
+
+        def _state(self, context) -> np.ndarray:
+            if self.time_step is None:
+                return context.get_continuous_state_vector().CopyToVector()
+            return context.get_discrete_state(0).get_value()
+
+        def rates(self, context) -> tuple:
+            """(k_e_hat', x_e_hat') of eq. 31-32 with the out-of-contact rule above."""
+            k_hat, x_e_hat = self._state(context)
+            zero = 0.0 * k_hat
+            if not self.adapt:
+                return zero, zero
+            f_c = self.f_c_port.Eval(context)[0]
+            x = self.x_port.Eval(context)[0]
+            if f_c > self.contact_threshold:
+                e = k_hat * (x_e_hat - x) - f_c  # eq. 21-22
+                k_rate = self.alpha * x * e  # eq. 32
+                if (k_hat <= self.k_min and k_rate < 0.0) or (k_hat >= self.k_max and k_rate > 0.0):
+                    k_rate = zero  # projection onto [k_min, k_max]
+                x_rate = -(e / k_hat) * (self.alpha * x * x_e_hat + self.beta)  # eq. 31
+                return k_rate, x_rate
+            if x < x_e_hat:
+                e = k_hat * (x_e_hat - x) - f_c  # unilateral eq. 21, no force measured
+                return zero, -self.beta * e / k_hat
+            return zero, zero
+
+        def _update(self, context, discrete_state) -> None:
+            k_hat, x_e_hat = context.get_discrete_state(0).get_value()
+            k_rate, x_rate = self.rates(context)
+            h = self.time_step
+            k_next = clamp(k_hat + h * k_rate, self.k_min, self.k_max)
+            discrete_state.get_mutable_vector(0).SetFromVector([k_next, x_e_hat + h * x_rate])
+
+        def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+            derivatives.get_mutable_vector().SetFromVector(list(self.rates(context)))
+
+        def _calc_x_r_hat(self, context, output) -> None:
+            k_hat, x_e_hat = self._state(context)
+            output.SetAtIndex(0, x_e_hat - self.f_d_port.Eval(context)[0] / k_hat)  # eq. 33
+
+        def _calc_estimates(self, context, output) -> None:
+            output.SetFromVector(self._state(context))
+
+    return Impl
+
+
+AdaptiveEstimator = AdaptiveEstimator_[None]

@@ -1,0 +1,140 @@
+"""IntegralAdmittance: the (integral) admittance law of eq. 9 and eq. 34."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+from scipy.signal import cont2discrete
+
+
+def admittance_matrices(m: float, b: float, k: float, k_i: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous (A, B) of eq. 34 in the state s = [y, y', z], input f_e.
+
+    y = x_d - x_r is the admittance offset and z = int f_e dt, so eq. 34 reads
+    m y'' + b y' + k y = f_e + k_i z,  z' = f_e.  With k_i = 0 it is eq. 9.
+    """
+    a = np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, k_i / m], [0.0, 0.0, 0.0]])
+    bvec = np.array([[0.0], [1.0 / m], [1.0]])
+    return a, bvec
+
+
+@TemplateSystem.define("IntegralAdmittance_")
+def IntegralAdmittance_(T):
+    class Impl(LeafSystem_[T]):
+        """Integral admittance controller, eq. 34 (eq. 9 when k_i = 0).
+
+        f_e + k_i int f_e dt = m (x_d - x_r)'' + b (x_d - x_r)' + k (x_d - x_r),
+        f_e = f_c - f_d (eq. 9). Gains: m [kg], b [N s/m], k [N/m], k_i [1/s].
+
+        Inputs: ``f_c`` [N] measured contact force (>= 0 when pressing), ``f_d`` [N] desired
+        force, ``x_r`` [m] reference position (fixed for AC, x_r_hat of eq. 33 for AAC/IAAC).
+        Output ``x_d`` [m] = x_r + y, the position command to the inner loop (positive away
+        from the body: too much force, f_e > 0, moves the probe back).
+        ``integrate_threshold`` [N]: None integrates f_e always (eq. 34 as written); a number
+        integrates only while f_c > it (conditional integration, an anti-windup for the
+        free-space approach where f_e = -f_d). Only z's input is gated; y always sees f_e.
+        State s = [y, y', z] (see :func:`admittance_matrices`): discrete with exact
+        zero-order-hold discretisation at ``time_step`` [s], or continuous when None.
+        """
+
+        def _construct(
+            self,
+            m: float,
+            b: float,
+            k: float,
+            k_i: float = 0.0,
+            time_step: float | None = 0.002,
+            y0: float = 0.0,
+            ydot0: float = 0.0,
+            integrate_threshold: float | None = None,
+            converter=None,
+        ) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            for name, value in (("m", m), ("b", b)):
+                if not (np.isfinite(value) and value > 0.0):
+                    raise ValueError(f"admittance {name} = {value!r} must be finite and > 0")
+            for name, value in (("k", k), ("k_i", k_i)):
+                if not (np.isfinite(value) and value >= 0.0):
+                    raise ValueError(f"admittance {name} = {value!r} must be finite and >= 0")
+            if time_step is not None and not time_step > 0.0:
+                raise ValueError(f"time_step = {time_step!r} must be > 0 s, or None (continuous)")
+            self.m, self.b, self.k, self.k_i = float(m), float(b), float(k), float(k_i)
+            self.time_step, self.y0, self.ydot0 = time_step, float(y0), float(ydot0)
+            self.integrate_threshold = integrate_threshold
+            self.A, self.B = admittance_matrices(self.m, self.b, self.k, self.k_i)
+            self.f_c_port = self.DeclareVectorInputPort("f_c", 1)
+            self.f_d_port = self.DeclareVectorInputPort("f_d", 1)
+            self.x_r_port = self.DeclareVectorInputPort("x_r", 1)
+            s0 = BasicVector_[T]([self.y0, self.ydot0, 0.0])
+            if time_step is None:
+                self.DeclareContinuousState(s0, 2, 0, 1)
+                state_ticket = self.xc_ticket()
+            else:
+                ad, bd, *_ = cont2discrete((self.A, self.B, np.eye(3), np.zeros((3, 1))), time_step)
+                self.Ad, self.Bd = ad, bd[:, 0]
+                # Response to f_e held over one period with z's input gated off (anti-windup):
+                gated_a = self.A.copy()
+                _, bd_y, *_ = cont2discrete(
+                    (
+                        gated_a,
+                        np.array([[0.0], [1.0 / self.m], [0.0]]),
+                        np.eye(3),
+                        np.zeros((3, 1)),
+                    ),
+                    time_step,
+                )
+                self.Bd_gated = bd_y[:, 0]
+                group = self.DeclareDiscreteState(s0)
+                self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+                self.DeclareStateOutputPort("admittance_state", group)
+                state_ticket = self.xd_ticket()
+            deps = {state_ticket, self.input_port_ticket(self.x_r_port.get_index())}
+            self.DeclareVectorOutputPort("x_d", 1, self._calc_x_d, prerequisites_of_calc=deps)
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(
+                self,
+                other.m,
+                other.b,
+                other.k,
+                other.k_i,
+                other.time_step,
+                other.y0,
+                other.ydot0,
+                other.integrate_threshold,
+                converter=converter,
+            )
+
+        def _state(self, context) -> np.ndarray:
+            if self.time_step is None:
+                return context.get_continuous_state_vector().CopyToVector()
+            return context.get_discrete_state(0).get_value()
+
+        def _f_e(self, context):
+            return self.f_c_port.Eval(context)[0] - self.f_d_port.Eval(context)[0]
+
+        def _integrating(self, context) -> bool:
+            if self.integrate_threshold is None:
+                return True
+            return self.f_c_port.Eval(context)[0] > self.integrate_threshold
+
+        def _calc_x_d(self, context, output) -> None:
+            output.SetAtIndex(0, self.x_r_port.Eval(context)[0] + self._state(context)[0])
+
+        def _update(self, context, discrete_state) -> None:
+            s = context.get_discrete_state(0).get_value()
+            bd = self.Bd if self._integrating(context) else self.Bd_gated
+            discrete_state.get_mutable_vector(0).SetFromVector(
+                self.Ad @ s + bd * self._f_e(context)
+            )
+
+        def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+            s = context.get_continuous_state_vector().CopyToVector()
+            b = self.B[:, 0] if self._integrating(context) else np.array([0.0, 1.0 / self.m, 0.0])
+            derivatives.get_mutable_vector().SetFromVector(self.A @ s + b * self._f_e(context))
+
+    return Impl
+
+
+IntegralAdmittance = IntegralAdmittance_[None]

@@ -1,0 +1,80 @@
+"""SkinContact1D: the paper's linear skin spring (eq. 7) over a moving surface."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pydrake.math as dm
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+
+@dataclass(frozen=True)
+class SurfaceProfile:
+    """Surface position x_e(t) [m] under the probe (x positive away from the body).
+
+    ``flat``: x_e = x_e0 (section 4.1); ``slope``: x_e0 + slope_rate t (section 4.2,
+    dx_e/dt != 0); ``sine``: x_e0 + amplitude sin(2 pi frequency t) (section 4.3).
+    """
+
+    shape: str = "flat"
+    x_e0: float = 0.0
+    slope_rate: float = 0.0
+    amplitude: float = 0.0
+    frequency: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.shape not in ("flat", "slope", "sine"):
+            raise ValueError(f"shape = {self.shape!r} is not one of flat, slope, sine")
+
+    def x_e(self, t):
+        """Surface position at time t (float or AutoDiffXd)."""
+        if self.shape == "slope":
+            return self.x_e0 + self.slope_rate * t
+        if self.shape == "sine":
+            return self.x_e0 + self.amplitude * dm.sin(2.0 * math.pi * self.frequency * t)
+        return self.x_e0 + 0.0 * t
+
+
+@TemplateSystem.define("SkinContact1D_")
+def SkinContact1D_(T):
+    class Impl(LeafSystem_[T]):
+        """Unilateral linear spring between probe and skin, eq. 7.
+
+        f_c = k_e (x_e(t) - x) if x < x_e(t), else 0.
+
+        Input ``x`` [m]: probe tip position along the probe axis, positive away from the body.
+        Output ``f_c`` [N]: contact force of the skin on the probe, >= 0 (positive = pressing).
+        Output ``x_e`` [m]: surface position x_e(t) (ground truth, for logging).
+        ``k_e`` [N/m] is the true stiffness, unknown to the controller.
+        """
+
+        def _construct(self, k_e: float, surface: SurfaceProfile, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            if not k_e > 0.0:
+                raise ValueError(f"k_e = {k_e!r} must be > 0 N/m")
+            self.k_e = float(k_e)
+            self.surface = surface
+            self.DeclareVectorInputPort("x", 1)
+            deps = {self.input_port_ticket(self.get_input_port(0).get_index()), self.time_ticket()}
+            self.DeclareVectorOutputPort("f_c", 1, self._calc_f_c, prerequisites_of_calc=deps)
+            self.DeclareVectorOutputPort(
+                "x_e", 1, self._calc_x_e, prerequisites_of_calc={self.time_ticket()}
+            )
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, other.k_e, other.surface, converter=converter)
+
+        def _calc_f_c(self, context, output: BasicVector_[T]) -> None:
+            x = self.get_input_port(0).Eval(context)[0]
+            penetration = self.surface.x_e(context.get_time()) - x
+            output.SetAtIndex(0, self.k_e * penetration if penetration > 0.0 else 0.0 * x)
+
+        def _calc_x_e(self, context, output: BasicVector_[T]) -> None:
+            output.SetAtIndex(0, self.surface.x_e(context.get_time()))
+
+    return Impl
+
+
+SkinContact1D = SkinContact1D_[None]
