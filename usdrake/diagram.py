@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink
 
 from usdrake.controller import ControllerPorts, add_force_controller
@@ -23,14 +24,25 @@ class Handles:
     controller: ControllerPorts
 
 
-def build_diagram(scenario: Scenario, log_period: float | None = None) -> Handles:
-    """The closed loop of the paper's Fig. 10 for ``scenario`` (validated first)."""
+SensorChain = Callable[[DiagramBuilder, Scenario, OutputPort], OutputPort]
+"""Adds systems between the plant's true contact force and the controller (e.g. F/T sensor +
+gravity compensator); takes the true ``f_c`` port and returns the port the controller reads."""
+
+
+def build_diagram(
+    scenario: Scenario,
+    log_period: float | None = None,
+    sensor_chain: SensorChain | None = None,
+) -> Handles:
+    """The closed loop of the paper's Fig. 10 for ``scenario`` (validated first). The logger's
+    ``f_c`` column is the true contact force, whatever the controller measures."""
     scenario.validate()
     builder = DiagramBuilder()
     plant = add_sim1d_plant(builder, scenario)
     ctrl = add_force_controller(builder, scenario)
+    measured = plant.f_c if sensor_chain is None else sensor_chain(builder, scenario, plant.f_c)
     for port in ctrl.f_c:
-        builder.Connect(plant.f_c, port)
+        builder.Connect(measured, port)
     builder.Connect(plant.x, ctrl.x)
     builder.Connect(ctrl.x_d, plant.x_d)
     mux = builder.AddNamedSystem("log_mux", Multiplexer([1, 1, 1, 1, 1, 2]))
