@@ -10,8 +10,6 @@ A scenario is a plain dataclass so it can be written in YAML and loaded with pyd
 :class:`ScenarioError` naming the field, its value and the allowed range.
 """
 
-from __future__ import annotations
-
 import copy
 import dataclasses
 import math
@@ -27,6 +25,9 @@ SURFACES = ("flat", "slope", "sine")
 SERVOS = ("ideal", "second_order")
 ESTIMATORS = ("paper", "rls")
 CONTACTS = ("spring",)
+
+# No ``from __future__ import annotations`` here: pydrake's yaml_load_typed reads the field
+# types at run time and needs real types, not strings.
 
 
 class ScenarioError(ValueError):
@@ -122,7 +123,7 @@ class Scenario:
     duration: float = 10.0
     """Simulated time [s]."""
 
-    def validate(self) -> Scenario:
+    def validate(self) -> "Scenario":
         """Check every field; raise :class:`ScenarioError` naming the first bad one."""
         _choice("controller", self.controller, CONTROLLERS)
         _choice("estimator", self.estimator, ESTIMATORS)
@@ -167,7 +168,7 @@ class Scenario:
         """Controller period, or ``None`` for continuous-time controller states."""
         return None if self.continuous else self.time_step
 
-    def replace(self, **changes: Any) -> Scenario:
+    def replace(self, **changes: Any) -> "Scenario":
         """A validated copy with some fields changed."""
         return dataclasses.replace(self, **changes).validate()
 

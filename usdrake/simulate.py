@@ -56,7 +56,9 @@ def simulate(scenario: Scenario, progress: bool = False) -> Result:
     log = handles.logger.FindLog(simulator.get_context())
     t, data = log.sample_times(), log.data()
     signals = {name: data[i].copy() for i, name in enumerate(LOG_SIGNALS)}
-    metrics = tracking_metrics(t, signals["f_c"], scenario.f_d)
+    metrics = tracking_metrics(
+        t, signals["f_c"], scenario.f_d, contact_threshold=scenario.contact_threshold
+    )
     metrics["final_k_e_hat"] = float(signals["k_e_hat"][-1])
     metrics["final_x_e_hat"] = float(signals["x_e_hat"][-1])
     metrics["final_x_e"] = float(signals["x_e"][-1])

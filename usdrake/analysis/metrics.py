@@ -57,22 +57,40 @@ def fluctuation_band(
     }
 
 
+def first_contact_time(t: np.ndarray, f: np.ndarray, threshold: float) -> float | None:
+    """First sample time with f > threshold, or None if there is no contact."""
+    above = np.flatnonzero(np.asarray(f, dtype=float) > threshold)
+    return float(np.asarray(t, dtype=float)[above[0]]) if above.size else None
+
+
 def tracking_metrics(
-    t: np.ndarray, f: np.ndarray, f_d: float, steady_fraction: float = 0.5
+    t: np.ndarray,
+    f: np.ndarray,
+    f_d: float,
+    steady_fraction: float = 0.5,
+    contact_threshold: float = 0.5,
 ) -> dict:
-    """All metrics of one run. MSE over the whole run (as Table 2 is read here) and over the
-    steady window, the last ``steady_fraction`` of the run; the band is over that window too."""
+    """All metrics of one run. MSE over three windows: the whole run, from first contact
+    (f > contact_threshold) to the end, and the steady window, the last ``steady_fraction``
+    of the run; the fluctuation band is over the steady window too."""
     if not 0.0 < steady_fraction <= 1.0:
         raise ValueError(f"steady_fraction = {steady_fraction!r} must lie in (0, 1]")
     t = np.asarray(t, dtype=float)
     t_steady = t[-1] - steady_fraction * (t[-1] - t[0])
+    t_contact = first_contact_time(t, f, contact_threshold)
     over = peak_overshoot(f, f_d)
     return {
         "mse": mse(t, f, f_d),
+        "mse_contact": None if t_contact is None else mse(t, f, f_d, t_start=t_contact),
         "mse_steady": mse(t, f, f_d, t_start=t_steady),
+        "first_contact_time": t_contact,
         "peak_overshoot": over,
         "peak_overshoot_pct": 100.0 * over / f_d if f_d else 0.0,
         "settling_time_2pct": settling_time(t, f, f_d, 0.02),
         "steady_band": fluctuation_band(t, f, t_steady),
-        "windows": {"mse": [float(t[0]), float(t[-1])], "steady": [float(t_steady), float(t[-1])]},
+        "windows": {
+            "mse": [float(t[0]), float(t[-1])],
+            "contact": None if t_contact is None else [t_contact, float(t[-1])],
+            "steady": [float(t_steady), float(t[-1])],
+        },
     }

@@ -140,6 +140,8 @@ def AdaptiveEstimator_(T):
             discrete_state.get_mutable_vector(0).SetFromVector([k_next, x_e_hat + h * x_rate])
 
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+            if self.time_step is not None:
+                return  # discrete variant: no continuous state
             derivatives.get_mutable_vector().SetFromVector(list(self.rates(context)))
 
         def _calc_x_r_hat(self, context, output) -> None:

@@ -68,7 +68,7 @@ def IntegralAdmittance_(T):
             self.x_r_port = self.DeclareVectorInputPort("x_r", 1)
             s0 = BasicVector_[T]([self.y0, self.ydot0, 0.0])
             if time_step is None:
-                self.DeclareContinuousState(s0, 2, 0, 1)
+                self.DeclareContinuousState(s0)
                 state_ticket = self.xc_ticket()
             else:
                 ad, bd, *_ = cont2discrete((self.A, self.B, np.eye(3), np.zeros((3, 1))), time_step)
@@ -130,6 +130,8 @@ def IntegralAdmittance_(T):
             )
 
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+            if self.time_step is not None:
+                return  # discrete variant: no continuous state
             s = context.get_continuous_state_vector().CopyToVector()
             b = self.B[:, 0] if self._integrating(context) else np.array([0.0, 1.0 / self.m, 0.0])
             derivatives.get_mutable_vector().SetFromVector(self.A @ s + b * self._f_e(context))

@@ -71,6 +71,8 @@ def PositionServo1D_(T):
             output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
 
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+            if self.mode == "ideal":
+                return  # no continuous state
             xc = context.get_continuous_state_vector()
             x, v = xc.GetAtIndex(0), xc.GetAtIndex(1)
             x_d = self.get_input_port(0).Eval(context)[0]

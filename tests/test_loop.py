@@ -1,0 +1,115 @@
+"""The closed 1-D loop: AC against eq. 18, AAC/IAAC reach f_d, whole-diagram AutoDiff."""
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.analysis import Simulator_
+
+from usdrake.diagram import build_diagram
+from usdrake.scenario import Scenario
+from usdrake.simulate import simulate
+
+
+def eq18_error(s: Scenario, x_e: float) -> float:
+    """Steady f_e of AC (eq. 18), with x_r = x_e_hat0 - f_d / k_e_hat0."""
+    x_r = s.x_e_hat0 - s.f_d / s.k_e_hat0
+    return s.k * s.k_e / (s.k + s.k_e) * (x_e - x_r - s.f_d / s.k_e)
+
+
+@pytest.mark.parametrize("k_e, x_e_hat0", [(2000.0, 0.0), (1500.0, 0.002), (800.0, -0.003)])
+def test_ac_steady_error_matches_eq18(k_e, x_e_hat0):
+    s = Scenario(controller="ac", k_e=k_e, x_e_hat0=x_e_hat0, duration=6.0)
+    r = simulate(s)
+    assert r.signals["f_c"][-1] - s.f_d == pytest.approx(eq18_error(s, s.x_e0), abs=1e-6)
+
+
+def test_ac_error_grows_on_slope_at_eq18_rate():
+    s = Scenario(controller="ac", surface="slope", duration=6.0)
+    r = simulate(s)
+    last = r.t > 3.0
+    rate = np.polyfit(r.t[last], r.signals["f_c"][last], 1)[0]
+    assert rate == pytest.approx(s.k * s.k_e / (s.k + s.k_e) * s.slope_rate, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    "controller, estimator, anti_windup",
+    [
+        ("aac", "paper", False),
+        ("iaac", "paper", False),
+        ("aac", "rls", False),
+        ("iaac", "rls", True),
+    ],
+)
+def test_adaptive_controllers_reach_f_d_on_flat(controller, estimator, anti_windup):
+    s = Scenario(
+        controller=controller,
+        estimator=estimator,
+        integrate_in_contact_only=anti_windup,
+        duration=8.0,
+    )
+    r = simulate(s)
+    tail = np.abs(r.signals["f_c"][r.t > 7.0] - s.f_d)
+    # IAAC + RLS decays through the slow integral pole (~ -k_i k_e / (k + k_e) = -0.13 1/s)
+    assert tail.max() < (0.2 if (controller, estimator) == ("iaac", "rls") else 0.02)
+    assert np.all(np.diff(tail) <= 1e-9)  # still approaching, not oscillating
+    ac = simulate(s.replace(controller="ac"))
+    assert r.metrics["mse_steady"] < 1e-3 * ac.metrics["mse_steady"]
+
+
+def test_iaac_reduces_slope_error_of_aac():
+    base = Scenario(surface="slope", duration=10.0)
+    aac, iaac = simulate(base.replace(controller="aac")), simulate(base.replace(controller="iaac"))
+    assert abs(aac.signals["f_c"][-1] - base.f_d) > 0.5  # AAC keeps a steady slope error
+    assert iaac.metrics["mse_steady"] < 0.5 * aac.metrics["mse_steady"]
+
+
+def test_free_space_windup_of_eq34_and_anti_windup():
+    """eq. 34 integrates f_e = -f_d during the approach; with RLS that integral decays only
+    through the slow closed-loop pole, so IAAC is still off after 8 s. Conditional
+    integration removes it."""
+    s = Scenario(controller="iaac", estimator="rls", duration=8.0)
+    plain, gated = simulate(s), simulate(s.replace(integrate_in_contact_only=True))
+    err_plain = abs(plain.signals["f_c"][-1] - s.f_d)
+    err_gated = abs(gated.signals["f_c"][-1] - s.f_d)
+    assert err_plain > 0.2
+    assert err_gated < 0.6 * err_plain
+
+
+def test_rls_estimates_converge_on_flat():
+    r = simulate(Scenario(controller="aac", estimator="rls", duration=3.0))
+    assert r.metrics["final_k_e_hat"] == pytest.approx(2000.0, rel=0.05)
+    assert r.metrics["final_x_e_hat"] == pytest.approx(0.0, abs=5e-4)
+    paper = simulate(Scenario(controller="aac", duration=3.0))
+    assert paper.metrics["final_k_e_hat"] == pytest.approx(1000.0, abs=5.0)  # barely moves
+
+
+def test_continuous_controller_close_to_sampled():
+    s = Scenario(controller="iaac", duration=2.0)
+    a, b = simulate(s), simulate(s.replace(continuous=True))
+    n = min(len(a.t), len(b.t))
+    assert np.max(np.abs(a.signals["f_c"][:n] - b.signals["f_c"][:n])) < 0.5
+    assert a.signals["f_c"][-1] == pytest.approx(b.signals["f_c"][-1], abs=0.05)
+
+
+def test_second_order_servo_loop_reaches_f_d():
+    s = Scenario(controller="aac", servo="second_order", duration=6.0)
+    r = simulate(s)
+    assert r.signals["f_c"][-1] == pytest.approx(s.f_d, abs=0.05)
+
+
+def test_whole_diagram_converts_to_autodiff_and_simulates():
+    for s in (
+        Scenario(),
+        Scenario(estimator="rls"),
+        Scenario(continuous=True, servo="second_order"),
+    ):
+        diagram = build_diagram(s.replace(duration=0.1)).diagram
+        ad = diagram.ToAutoDiffXd()
+        sim = Simulator_[AutoDiffXd](ad)
+        sim.AdvanceTo(0.05)
+        assert sim.get_context().get_time() == pytest.approx(0.05)
+
+
+def test_rls_needs_sampled_controller():
+    with pytest.raises(ValueError, match="needs the sampled controller"):
+        build_diagram(Scenario(estimator="rls", continuous=True))

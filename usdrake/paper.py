@@ -1,0 +1,199 @@
+"""The paper's simulation study (section 4): AC, AAC and IAAC on flat, slope and sine surfaces,
+Table 2 side by side, figures like Fig. 11-13 and a markdown report."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from usdrake.scenario import Scenario
+from usdrake.simulate import Result, simulate
+
+SURFACES = ("flat", "slope", "sine")
+CONTROLLERS = ("iaac", "aac", "ac")
+PAPER_TABLE2 = {
+    "flat": {"iaac": 0.0223, "aac": 0.0358, "ac": 1.1650},
+    "slope": {"iaac": 0.0537, "aac": 0.0824, "ac": 9.0000},
+    "sine": {"iaac": 0.0898, "aac": 1.2413, "ac": 49.8835},
+}
+"""Table 2 of the paper: force MSE [N^2] (window not stated in the paper)."""
+
+MSE_WINDOWS = {
+    "mse": "whole run",
+    "mse_contact": "from first contact",
+    "mse_steady": "steady (last half)",
+}
+
+CHOICES = [
+    (
+        "x positive away from the body, skin at x_e0 = 0 m, contact when x < x_e (eq. 7)",
+        "eq. 7 and section 4.1 (x_e = 0).",
+    ),
+    (
+        "x_e_hat(0) = 0 m (Table 1 says -0.2 m)",
+        "With eq. 7's sign, -0.2 m puts the estimated skin 20 cm inside the body, so AC would "
+        "press towards x_r = -0.22 m. We read it as a sign/offset convention we cannot recover "
+        "and start from a correct surface estimate (what the RGB-D camera gives in section 5); "
+        "the literal value is run as well, below.",
+    ),
+    (
+        "true k_e = 2000 N/m",
+        "Not stated. Soft tissue in the 10^3 N/m range; twice k_e_hat(0) = 1000 N/m so the "
+        "estimate is wrong, which is the 'uncertain environment' the controllers must handle.",
+    ),
+    (
+        "AC uses x_r = x_e_hat(0) - f_d / k_e_hat(0) = -0.02 m, fixed",
+        "AC has the same prior information as AAC/IAAC (eq. 19 with the initial estimates).",
+    ),
+    (
+        "slope: dx_e/dt = 2 mm/s",
+        "Not stated. A 10 mm/s scan over a 1:5 (11.3 deg) incline.",
+    ),
+    (
+        "sine: x_e = 3 mm sin(2 pi 0.5 Hz t)",
+        "Not stated. A 10 mm/s scan over 20 mm-wavelength undulations of 3 mm.",
+    ),
+    (
+        "probe starts 2 mm above the skin at rest; duration 10 s",
+        "Not stated; gives a free-space approach and a contact collision as in Fig. 11a.",
+    ),
+    (
+        "ideal inner servo x = x_d; controller sampled at T = 2 ms (exact ZOH of eq. 34, "
+        "forward Euler of eq. 31-32)",
+        "Section 2.3 (X_d = X) and section 4 (T = 2 ms); Simulink's discrete integrator "
+        "default is forward Euler.",
+    ),
+    (
+        "MSE windows: whole run, from first contact (f_c > 0.5 N) and last half",
+        "Table 2 does not state its window; its values (0.02 N^2) are far below what any run "
+        "that includes the rise from 0 to 20 N can reach, so all three are shown.",
+    ),
+]
+
+
+def run_study(
+    base: Scenario,
+    estimator: str = "paper",
+    anti_windup: bool = False,
+    controllers: tuple[str, ...] = CONTROLLERS,
+    progress: bool = False,
+) -> dict[tuple[str, str], Result]:
+    """Simulate every (surface, controller) pair from ``base`` with the given estimator."""
+    runs = [(s, c) for s in SURFACES for c in controllers]
+    out = {}
+    for surface, controller in tqdm(runs, disable=not progress, desc=f"{estimator} study"):
+        scenario = base.replace(
+            surface=surface,
+            controller=controller,
+            estimator=estimator,
+            integrate_in_contact_only=anti_windup,
+        )
+        out[(surface, controller)] = simulate(scenario)
+    return out
+
+
+def _fmt(value: float | None, spec: str = ".4f") -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def table2_markdown(results: dict[tuple[str, str], Result]) -> str:
+    """Table 2 side by side with the simulation: MSE per window plus transient metrics."""
+    head = (
+        "| surface | controller | paper MSE | MSE whole | MSE from contact | MSE steady | "
+        "overshoot [N] | settling 2 % [s] | steady band [N] | k_e_hat end [N/m] |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    rows = []
+    for (surface, controller), r in results.items():
+        m = r.metrics
+        paper = PAPER_TABLE2.get(surface, {}).get(controller)
+        rows.append(
+            f"| {surface} | {controller.upper()} | {_fmt(paper)} | {m['mse']:.4f} | "
+            f"{_fmt(m['mse_contact'])} | {m['mse_steady']:.4f} | {m['peak_overshoot']:.3f} | "
+            f"{_fmt(m['settling_time_2pct'], '.3f')} | {m['steady_band']['width']:.3f} | "
+            f"{m['final_k_e_hat']:.1f} |"
+        )
+    return head + "\n".join(rows) + "\n"
+
+
+def ordering_verdicts(results: dict[tuple[str, str], Result]) -> list[str]:
+    """For each surface and MSE window: does IAAC < AAC < AC hold?"""
+    lines = []
+    for surface in SURFACES:
+        if not all((surface, c) in results for c in CONTROLLERS):
+            continue
+        for key, name in MSE_WINDOWS.items():
+            v = {c: results[(surface, c)].metrics[key] for c in CONTROLLERS}
+            if any(x is None for x in v.values()):
+                continue
+            ok = v["iaac"] < v["aac"] < v["ac"]
+            rel = 100.0 * (v["iaac"] - v["aac"]) / v["aac"] if v["aac"] else float("nan")
+            lt1 = "<" if v["iaac"] < v["aac"] else ">="
+            lt2 = "<" if v["aac"] < v["ac"] else ">="
+            lines.append(
+                f"{surface:5s} {name:20s}: IAAC {v['iaac']:.4f} {lt1}"
+                f" AAC {v['aac']:.4f} {lt2} AC {v['ac']:.4f}"
+                f"  -> {'holds' if ok else 'does NOT hold'} (IAAC vs AAC {rel:+.1f} %)"
+            )
+    return lines
+
+
+def estimator_table_markdown(studies: dict[str, dict[tuple[str, str], Result]]) -> str:
+    """AAC/IAAC with each estimator variant side by side (steady MSE, band, k_e_hat)."""
+    head = (
+        "| surface | controller | variant | MSE whole | MSE steady | overshoot [N] | "
+        "settling 2 % [s] | steady band [N] | k_e_hat end [N/m] | x_e_hat - x_e end [mm] |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    rows = []
+    for surface in SURFACES:
+        for controller in ("aac", "iaac"):
+            for variant, results in studies.items():
+                r = results.get((surface, controller))
+                if r is None:
+                    continue
+                m = r.metrics
+                rows.append(
+                    f"| {surface} | {controller.upper()} | {variant} | {m['mse']:.4f} | "
+                    f"{m['mse_steady']:.4f} | {m['peak_overshoot']:.3f} | "
+                    f"{_fmt(m['settling_time_2pct'], '.3f')} | {m['steady_band']['width']:.3f} | "
+                    f"{m['final_k_e_hat']:.1f} | "
+                    f"{1e3 * (m['final_x_e_hat'] - m['final_x_e']):+.3f} |"
+                )
+    return head + "\n".join(rows) + "\n"
+
+
+def write_figures(results: dict[tuple[str, str], Result], out: Path, tag: str = "") -> list[Path]:
+    """Fig. 11-13 analogues: force (whole, collision, steady) and, for slope/sine, position."""
+    import matplotlib.pyplot as plt
+
+    from usdrake.plotting import plot_force_comparison
+
+    paths = []
+    for number, surface in zip((11, 12, 13), SURFACES, strict=True):
+        runs = [results[(surface, c)] for c in ("ac", "aac", "iaac") if (surface, c) in results]
+        p = out / f"fig{number}_{surface}_force{tag}.png"
+        plot_force_comparison(runs, f"Force tracking on {surface} surface{tag}", p)
+        paths.append(p)
+        if surface != "flat":
+            fig, ax = plt.subplots(figsize=(8, 3.5))
+            ax.plot(runs[0].t, 1e3 * runs[0].signals["x_e"], "k--", label="x_e (skin)")
+            for r in runs:
+                ax.plot(r.t, 1e3 * r.signals["x"], label=f"x ({r.scenario.controller.upper()})")
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel("position [mm]")
+            ax.set_title(f"Position tracking on {surface} surface{tag}")
+            ax.legend()
+            fig.tight_layout()
+            p = out / f"fig{number}_{surface}_position{tag}.png"
+            fig.savefig(p, dpi=110)
+            plt.close(fig)
+            paths.append(p)
+    return paths
+
+
+def scenario_markdown(base: Scenario) -> str:
+    fields = dataclasses.asdict(base)
+    return "\n".join(f"- `{k}`: {v}" for k, v in fields.items()) + "\n"
