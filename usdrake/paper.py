@@ -94,6 +94,58 @@ def run_study(
     return out
 
 
+def explain_differences(
+    base: Scenario,
+    results: dict[tuple[str, str], Result],
+    beta_sweep: dict[float, Result],
+) -> list[str]:
+    """Quantified reasons why this simulation's figures differ from Table 2 (markdown bullets)."""
+    lines = []
+    ac = results.get(("flat", "ac"))
+    if ac is not None:
+        x_r = base.x_e_hat0 - base.f_d / base.k_e_hat0
+        eq18 = base.k * base.k_e / (base.k + base.k_e) * (base.x_e0 - x_r - base.f_d / base.k_e)
+        err = float(ac.signals["f_c"][-1] - base.f_d)
+        lines.append(
+            f"- **AC** keeps the steady error of eq. 18, k k_e/(k + k_e) (x_e - x_r - f_d/k_e) = "
+            f"{eq18:.3f} N for k_e = {base.k_e:g} N/m (simulated: {err:.3f} N), so its MSE is "
+            f"~{eq18**2:.1f} N^2. The paper's 1.165 N^2 implies a true k_e / x_r pair it does "
+            f"not state; AC's error depends only on that pair, not on the controller."
+        )
+    aac = results.get(("flat", "aac"))
+    if aac is not None and aac.metrics["first_contact_time"] is not None:
+        t_c = aac.metrics["first_contact_time"]
+        err2 = (aac.signals["f_c"] - base.f_d) ** 2
+        share = float(err2[(aac.t >= t_c) & (aac.t <= t_c + 1.0)].sum() / err2.sum())
+        lines.append(
+            f"- **MSE window**: in AAC on the flat surface {100 * share:.1f} % of the squared "
+            f"error lies in the first second after contact (the rise from 0 to f_d). Any run "
+            f"that includes that rise has an MSE of order 1 N^2 or more here "
+            f"(whole run {aac.metrics['mse']:.3f}, steady {aac.metrics['mse_steady']:.4f}); "
+            f"Table 2's 0.02-0.09 N^2 for AAC/IAAC are only reachable as steady-state values."
+        )
+    if beta_sweep:
+        parts = ", ".join(
+            f"beta = {b:g}: settling {_fmt(r.metrics['settling_time_2pct'], '.2f')} s, "
+            f"overshoot {r.metrics['peak_overshoot']:.2f} N"
+            for b, r in beta_sweep.items()
+        )
+        lines.append(
+            "- **Speed of AAC**: with alpha = beta = 1 in SI units eq. 32 barely moves k_e_hat, "
+            "and eq. 31 is a first-order filter of x_e_hat with rate ~beta = 1/s, so AAC "
+            f"settles in about 2 s rather than the paper's 0.2 s ({parts}; AAC, flat)."
+        )
+    tau = (base.k + base.k_e) / (base.k_i * base.k_e) if base.k_i > 0 else float("inf")
+    lines.append(
+        f"- **IAAC vs AAC**: for small k_i, eq. 36 has a slow real root s ~ -k_i k_e/(k + k_e), "
+        f"a time constant of {tau:.1f} s at k_i = {base.k_i:g}. The integral therefore removes "
+        f"the slope's ramp error over several seconds but cannot act within one period of the "
+        f"{base.sine_frequency:g} Hz sine, and on the flat surface it only adds the free-space "
+        f"wind-up of eq. 34 (f_e = -f_d is integrated before contact)."
+    )
+    return lines
+
+
 def _fmt(value: float | None, spec: str = ".4f") -> str:
     return "n/a" if value is None else format(value, spec)
 
