@@ -31,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line only writes files
     from usdrake.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)

@@ -1,18 +1,13 @@
-"""Matplotlib figures of runs (Agg backend when no display)."""
+"""Matplotlib figures of runs (the backend is left to matplotlib / Jupyter; the CLI uses Agg)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg") if not matplotlib.get_backend().lower().startswith(
-    ("module://", "qt", "tk")
-) else None
-import matplotlib.pyplot as plt  # noqa: E402
-
-from usdrake.simulate import Result  # noqa: E402
+from usdrake.simulate import Result
 
 
 def plot_run(result: Result, path: str | Path | None = None):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -107,10 +106,13 @@ def AdaptiveEstimator_(T):
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, **other.params, converter=converter)
 
-        def _state(self, context) -> np.ndarray:
+        def _state(self, context) -> tuple:
+            """(k_e_hat, x_e_hat), read element-wise (cheaper than a numpy view)."""
             if self.time_step is None:
-                return context.get_continuous_state_vector().CopyToVector()
-            return context.get_discrete_state(0).get_value()
+                v = context.get_continuous_state_vector()
+            else:
+                v = context.get_discrete_state(0)
+            return v.GetAtIndex(0), v.GetAtIndex(1)
 
         def rates(self, context) -> tuple:
             """(k_e_hat', x_e_hat') of eq. 31-32 with the out-of-contact rule above."""
@@ -118,8 +120,8 @@ def AdaptiveEstimator_(T):
             zero = 0.0 * k_hat
             if not self.adapt:
                 return zero, zero
-            f_c = self.f_c_port.Eval(context)[0]
-            x = self.x_port.Eval(context)[0]
+            f_c = self.f_c_port.EvalBasicVector(context).GetAtIndex(0)
+            x = self.x_port.EvalBasicVector(context).GetAtIndex(0)
             if f_c > self.contact_threshold:
                 e = k_hat * (x_e_hat - x) - f_c  # eq. 21-22
                 k_rate = self.alpha * x * e  # eq. 32
@@ -133,23 +135,30 @@ def AdaptiveEstimator_(T):
             return zero, zero
 
         def _update(self, context, discrete_state) -> None:
-            k_hat, x_e_hat = context.get_discrete_state(0).get_value()
+            k_hat, x_e_hat = self._state(context)
             k_rate, x_rate = self.rates(context)
             h = self.time_step
-            k_next = clamp(k_hat + h * k_rate, self.k_min, self.k_max)
-            discrete_state.get_mutable_vector(0).SetFromVector([k_next, x_e_hat + h * x_rate])
+            out = discrete_state.get_mutable_vector(0)
+            out.SetAtIndex(0, clamp(k_hat + h * k_rate, self.k_min, self.k_max))
+            out.SetAtIndex(1, x_e_hat + h * x_rate)
 
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
             if self.time_step is not None:
                 return  # discrete variant: no continuous state
-            derivatives.get_mutable_vector().SetFromVector(list(self.rates(context)))
+            k_rate, x_rate = self.rates(context)
+            derivatives.get_mutable_vector().SetAtIndex(0, k_rate)
+            derivatives.get_mutable_vector().SetAtIndex(1, x_rate)
 
         def _calc_x_r_hat(self, context, output) -> None:
             k_hat, x_e_hat = self._state(context)
-            output.SetAtIndex(0, x_e_hat - self.f_d_port.Eval(context)[0] / k_hat)  # eq. 33
+            output.SetAtIndex(
+                0, x_e_hat - self.f_d_port.EvalBasicVector(context).GetAtIndex(0) / k_hat
+            )  # eq. 33
 
         def _calc_estimates(self, context, output) -> None:
-            output.SetFromVector(self._state(context))
+            k_hat, x_e_hat = self._state(context)
+            output.SetAtIndex(0, k_hat)
+            output.SetAtIndex(1, x_e_hat)
 
     return Impl
 

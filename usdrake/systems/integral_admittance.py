@@ -85,6 +85,10 @@ def IntegralAdmittance_(T):
                     time_step,
                 )
                 self.Bd_gated = bd_y[:, 0]
+                # Scalar copies for the per-step update (numpy overhead dominates 3-vectors).
+                self._ad = [[float(v) for v in row] for row in self.Ad]
+                self._bd = [float(v) for v in self.Bd]
+                self._bd_gated = [float(v) for v in self.Bd_gated]
                 group = self.DeclareDiscreteState(s0)
                 self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
                 self.DeclareStateOutputPort("admittance_state", group)
@@ -106,28 +110,32 @@ def IntegralAdmittance_(T):
                 converter=converter,
             )
 
-        def _state(self, context) -> np.ndarray:
-            if self.time_step is None:
-                return context.get_continuous_state_vector().CopyToVector()
-            return context.get_discrete_state(0).get_value()
-
         def _f_e(self, context):
-            return self.f_c_port.Eval(context)[0] - self.f_d_port.Eval(context)[0]
+            return self.f_c_port.EvalBasicVector(context).GetAtIndex(
+                0
+            ) - self.f_d_port.EvalBasicVector(context).GetAtIndex(0)
 
         def _integrating(self, context) -> bool:
             if self.integrate_threshold is None:
                 return True
-            return self.f_c_port.Eval(context)[0] > self.integrate_threshold
+            return self.f_c_port.EvalBasicVector(context).GetAtIndex(0) > self.integrate_threshold
 
         def _calc_x_d(self, context, output) -> None:
-            output.SetAtIndex(0, self.x_r_port.Eval(context)[0] + self._state(context)[0])
+            if self.time_step is None:
+                y = context.get_continuous_state_vector().GetAtIndex(0)
+            else:
+                y = context.get_discrete_state(0).GetAtIndex(0)
+            output.SetAtIndex(0, self.x_r_port.EvalBasicVector(context).GetAtIndex(0) + y)
 
         def _update(self, context, discrete_state) -> None:
-            s = context.get_discrete_state(0).get_value()
-            bd = self.Bd if self._integrating(context) else self.Bd_gated
-            discrete_state.get_mutable_vector(0).SetFromVector(
-                self.Ad @ s + bd * self._f_e(context)
-            )
+            v = context.get_discrete_state(0)
+            s = (v.GetAtIndex(0), v.GetAtIndex(1), v.GetAtIndex(2))
+            bd = self._bd if self._integrating(context) else self._bd_gated
+            f_e = self._f_e(context)
+            out = discrete_state.get_mutable_vector(0)
+            for i in range(3):
+                row = self._ad[i]
+                out.SetAtIndex(i, row[0] * s[0] + row[1] * s[1] + row[2] * s[2] + bd[i] * f_e)
 
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
             if self.time_step is not None:

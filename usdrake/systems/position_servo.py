@@ -65,7 +65,7 @@ def PositionServo1D_(T):
             )
 
         def _calc_ideal(self, context, output) -> None:
-            output.SetAtIndex(0, self.get_input_port(0).Eval(context)[0])
+            output.SetAtIndex(0, self.get_input_port(0).EvalBasicVector(context).GetAtIndex(0))
 
         def _calc_state(self, context, output) -> None:
             output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
@@ -75,7 +75,7 @@ def PositionServo1D_(T):
                 return  # no continuous state
             xc = context.get_continuous_state_vector()
             x, v = xc.GetAtIndex(0), xc.GetAtIndex(1)
-            x_d = self.get_input_port(0).Eval(context)[0]
+            x_d = self.get_input_port(0).EvalBasicVector(context).GetAtIndex(0)
             a = self.w_n**2 * (x_d - x) - 2.0 * self.damping * self.w_n * v
             derivatives.get_mutable_vector().SetAtIndex(0, v)
             derivatives.get_mutable_vector().SetAtIndex(1, a)

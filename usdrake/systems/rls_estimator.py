@@ -112,8 +112,8 @@ def RlsEstimator_(T):
 
         def _update(self, context, discrete_state) -> None:
             s = context.get_discrete_state(0).get_value()
-            f_c = self.f_c_port.Eval(context)[0]
-            x = self.x_port.Eval(context)[0]
+            f_c = self.f_c_port.EvalBasicVector(context).GetAtIndex(0)
+            x = self.x_port.EvalBasicVector(context).GetAtIndex(0)
             theta = np.array([s[0], s[1]])
             p = np.array([[s[2], s[3]], [s[3], s[4]]])
             if f_c > self.contact_threshold:
@@ -134,10 +134,14 @@ def RlsEstimator_(T):
 
         def _calc_x_r_hat(self, context, output) -> None:
             k_hat, x_e_hat = self.estimates(context.get_discrete_state(0).get_value())
-            output.SetAtIndex(0, x_e_hat - self.f_d_port.Eval(context)[0] / k_hat)
+            output.SetAtIndex(
+                0, x_e_hat - self.f_d_port.EvalBasicVector(context).GetAtIndex(0) / k_hat
+            )
 
         def _calc_estimates(self, context, output) -> None:
-            output.SetFromVector(list(self.estimates(context.get_discrete_state(0).get_value())))
+            k_hat, x_e_hat = self.estimates(context.get_discrete_state(0).get_value())
+            output.SetAtIndex(0, k_hat)
+            output.SetAtIndex(1, x_e_hat)
 
     return Impl
 

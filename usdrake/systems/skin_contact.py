@@ -67,7 +67,7 @@ def SkinContact1D_(T):
             Impl._construct(self, other.k_e, other.surface, converter=converter)
 
         def _calc_f_c(self, context, output: BasicVector_[T]) -> None:
-            x = self.get_input_port(0).Eval(context)[0]
+            x = self.get_input_port(0).EvalBasicVector(context).GetAtIndex(0)
             penetration = self.surface.x_e(context.get_time()) - x
             output.SetAtIndex(0, self.k_e * penetration if penetration > 0.0 else 0.0 * x)
 
