@@ -49,3 +49,25 @@ def test_paper_cli_writes_report_and_figures(tmp_path, capsys):
     assert set(results["table2"]) == {
         f"{s}/{c}" for s in ("flat", "slope", "sine") for c in ("iaac", "aac", "ac")
     }
+
+
+def test_paper_cli_hydroelastic_compares_with_eq7(tmp_path, capsys):
+    rc = main(
+        [
+            "paper",
+            "--contact",
+            "hydroelastic",
+            "--set",
+            "duration=0.5",
+            "--no-figures",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert rc == 0
+    printed = capsys.readouterr().out
+    assert (
+        "Table 2 on hydroelastic contact" in printed and "Eq. 7 spring vs hydroelastic" in printed
+    )
+    results = json.loads((tmp_path / "results_hydroelastic.json").read_text())
+    assert len(results["hydroelastic"]) == len(results["spring"]) == 9

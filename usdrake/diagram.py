@@ -35,10 +35,16 @@ def build_diagram(
     sensor_chain: SensorChain | None = None,
 ) -> Handles:
     """The closed loop of the paper's Fig. 10 for ``scenario`` (validated first). The logger's
-    ``f_c`` column is the true contact force, whatever the controller measures."""
+    ``f_c`` column is the plant's true contact force (``f_c_true``), whatever the controller
+    measures."""
     scenario.validate()
     builder = DiagramBuilder()
-    plant = add_sim1d_plant(builder, scenario)
+    if scenario.contact == "hydroelastic":
+        from usdrake.plants.hydro1d import add_hydro1d_plant
+
+        plant = add_hydro1d_plant(builder, scenario)
+    else:
+        plant = add_sim1d_plant(builder, scenario)
     ctrl = add_force_controller(builder, scenario)
     measured = plant.f_c if sensor_chain is None else sensor_chain(builder, scenario, plant.f_c)
     for port in ctrl.f_c:
@@ -46,9 +52,8 @@ def build_diagram(
     builder.Connect(plant.x, ctrl.x)
     builder.Connect(ctrl.x_d, plant.x_d)
     mux = builder.AddNamedSystem("log_mux", Multiplexer([1, 1, 1, 1, 1, 2]))
-    for i, port in enumerate(
-        (plant.f_c, plant.x, ctrl.x_d, ctrl.x_r_hat, plant.x_e, ctrl.estimates)
-    ):
+    f_c_log = plant.f_c_true if plant.f_c_true is not None else plant.f_c
+    for i, port in enumerate((f_c_log, plant.x, ctrl.x_d, ctrl.x_r_hat, plant.x_e, ctrl.estimates)):
         builder.Connect(port, mux.get_input_port(i))
     logger = LogVectorOutput(mux.get_output_port(), builder, log_period or scenario.time_step)
     logger.set_name("logger")

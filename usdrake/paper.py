@@ -246,6 +246,34 @@ def write_figures(results: dict[tuple[str, str], Result], out: Path, tag: str = 
     return paths
 
 
+def pad_modulus_of(scenario: Scenario) -> float:
+    """Hydroelastic modulus of the 1-D pad for ``scenario`` [Pa]."""
+    from usdrake.plants.hydro1d import pad_modulus
+
+    return pad_modulus(scenario)
+
+
+def contact_comparison_markdown(
+    spring: dict[tuple[str, str], Result], hydro: dict[tuple[str, str], Result]
+) -> str:
+    """Eq. 7 spring vs hydroelastic contact for the same scenarios."""
+    head = (
+        "| surface | controller | MSE whole spring | MSE whole hydro | MSE steady spring | "
+        "MSE steady hydro | overshoot spring [N] | overshoot hydro [N] | final f_c spring | "
+        "final f_c hydro |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    rows = []
+    for key, h in hydro.items():
+        sp = spring[key]
+        rows.append(
+            f"| {key[0]} | {key[1].upper()} | {sp.metrics['mse']:.4f} | {h.metrics['mse']:.4f} | "
+            f"{sp.metrics['mse_steady']:.4f} | {h.metrics['mse_steady']:.4f} | "
+            f"{sp.metrics['peak_overshoot']:.3f} | {h.metrics['peak_overshoot']:.3f} | "
+            f"{sp.signals['f_c'][-1]:.3f} | {h.signals['f_c'][-1]:.3f} |"
+        )
+    return head + "\n".join(rows) + "\n"
+
+
 def scenario_markdown(base: Scenario) -> str:
     fields = dataclasses.asdict(base)
     return "\n".join(f"- `{k}`: {v}" for k, v in fields.items()) + "\n"

@@ -24,7 +24,7 @@ CONTROLLERS = ("ac", "aac", "iaac")
 SURFACES = ("flat", "slope", "sine")
 SERVOS = ("ideal", "second_order")
 ESTIMATORS = ("paper", "rls")
-CONTACTS = ("spring",)
+CONTACTS = ("spring", "hydroelastic")
 
 # No ``from __future__ import annotations`` here: pydrake's yaml_load_typed reads the field
 # types at run time and needs real types, not strings.
@@ -93,7 +93,8 @@ class Scenario:
 
     # --- environment (eq. 7) ---
     contact: str = "spring"
-    """Contact model: ``spring`` (eq. 7)."""
+    """Contact model: ``spring`` (eq. 7) or ``hydroelastic`` (Drake, compliant pad; needs
+    ``servo: second_order``, the PD joint servo of a physical probe)."""
     k_e: float = 2000.0
     """True skin stiffness k_e [N/m] (not stated in the paper; unknown to the controller)."""
     x_e0: float = 0.0
@@ -114,6 +115,22 @@ class Scenario:
     """Natural frequency of the second-order servo [Hz]."""
     servo_damping: float = 0.9
     """Damping ratio of the second-order servo [-]."""
+
+    # --- hydroelastic 1-D plant (contact: hydroelastic) ---
+    plant_time_step: float = 0.001
+    """MultibodyPlant time step [s]."""
+    pad_thickness: float = 0.05
+    """Compliant pad thickness h [m]; modulus E = k_e (h/2) / A."""
+    probe_face_x: float = 0.05
+    """Probe face length [m] (linear-array footprint ~ 50 x 10 mm)."""
+    probe_face_y: float = 0.01
+    """Probe face width [m]."""
+    probe_mass: float = 0.5
+    """Probe mass below the F/T sensor [kg]."""
+    carriage_mass: float = 1.0
+    """Moving mass of the robot along the probe axis above the sensor [kg]."""
+    hydro_dissipation: float = 0.5
+    """Hunt-Crossley dissipation of the contact [s/m]."""
 
     # --- run ---
     x0: float = 0.002
@@ -154,6 +171,18 @@ class Scenario:
         _range("servo_bandwidth_hz", self.servo_bandwidth_hz, 1e-3, 1e4, "in Hz")
         _range("servo_damping", self.servo_damping, 1e-3, 10.0, "a damping ratio")
         _range("duration", self.duration, 1e-6, 3600.0, "simulated seconds")
+        _range("plant_time_step", self.plant_time_step, 1e-5, 0.01, "a MultibodyPlant step")
+        _range("pad_thickness", self.pad_thickness, 1e-3, 1.0, "a pad thickness in m")
+        _range("probe_face_x", self.probe_face_x, 1e-3, 0.5, "a probe face size in m")
+        _range("probe_face_y", self.probe_face_y, 1e-3, 0.5, "a probe face size in m")
+        _range("probe_mass", self.probe_mass, 1e-3, 20.0, "a probe mass in kg")
+        _range("carriage_mass", self.carriage_mass, 1e-3, 100.0, "a moving mass in kg")
+        _range("hydro_dissipation", self.hydro_dissipation, 0.0, 100.0, "Hunt-Crossley, s/m")
+        if self.contact == "hydroelastic" and self.servo == "ideal":
+            raise ScenarioError(
+                "servo = 'ideal' with contact = 'hydroelastic': a physical probe needs a real "
+                "inner loop; set servo: second_order (the PD joint actuator)"
+            )
         for name in ("x_e_hat0", "x_e0", "x0", "v0"):
             _range(name, getattr(self, name), -10.0, 10.0, "a position/velocity in m, m/s")
         return self

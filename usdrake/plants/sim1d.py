@@ -17,13 +17,16 @@ class PlantPorts:
     ``x_d`` (input) [m]: commanded probe position along the probe axis, away from the body.
     ``x`` [m]: measured probe position. ``f_c`` [N]: normal contact force on the probe,
     positive pressing (what the controller consumes). ``x_e`` [m]: true surface position
-    (ground truth, sim only; None on hardware).
+    (ground truth, sim only; None on hardware). ``f_c_true`` [N]: the true contact force
+    (ground truth for metrics; differs from ``f_c`` where the reading carries sensor
+    effects such as the probe's inertial load; None on hardware, where f_c is logged).
     """
 
     x_d: InputPort
     x: OutputPort
     f_c: OutputPort
     x_e: OutputPort | None = None
+    f_c_true: OutputPort | None = None
 
 
 def surface_profile(scenario: Scenario) -> SurfaceProfile:
@@ -58,4 +61,5 @@ def add_sim1d_plant(builder: DiagramBuilder, scenario: Scenario) -> PlantPorts:
         x=servo.get_output_port(),
         f_c=contact.GetOutputPort("f_c"),
         x_e=contact.GetOutputPort("x_e"),
+        f_c_true=contact.GetOutputPort("f_c"),
     )

@@ -1,15 +1,20 @@
 """One Drake LeafSystem per concept; each is a TemplateSystem (float and AutoDiffXd)."""
 
 from usdrake.systems.adaptive_estimator import AdaptiveEstimator, AdaptiveEstimator_
+from usdrake.systems.contact_force import ProbeContactForce, ProbeContactForce_
 from usdrake.systems.integral_admittance import IntegralAdmittance, IntegralAdmittance_
 from usdrake.systems.position_servo import PositionServo1D, PositionServo1D_
 from usdrake.systems.rls_estimator import RlsEstimator, RlsEstimator_
 from usdrake.systems.skin_contact import SkinContact1D, SkinContact1D_, SurfaceProfile
+from usdrake.systems.surface_motion import SurfaceMotion, SurfaceMotion_
+from usdrake.systems.weld_force import WeldForceReading, WeldForceReading_
 
 __all__ = [
     "AdaptiveEstimator",
     "AdaptiveEstimator_",
     "IntegralAdmittance",
+    "ProbeContactForce",
+    "ProbeContactForce_",
     "IntegralAdmittance_",
     "PositionServo1D",
     "PositionServo1D_",
@@ -17,5 +22,9 @@ __all__ = [
     "RlsEstimator_",
     "SkinContact1D",
     "SkinContact1D_",
+    "SurfaceMotion",
+    "SurfaceMotion_",
     "SurfaceProfile",
+    "WeldForceReading",
+    "WeldForceReading_",
 ]

@@ -28,6 +28,15 @@ class SurfaceProfile:
         if self.shape not in ("flat", "slope", "sine"):
             raise ValueError(f"shape = {self.shape!r} is not one of flat, slope, sine")
 
+    def v_e(self, t):
+        """Surface velocity dx_e/dt at time t [m/s] (float or AutoDiffXd)."""
+        if self.shape == "slope":
+            return self.slope_rate + 0.0 * t
+        if self.shape == "sine":
+            w = 2.0 * math.pi * self.frequency
+            return self.amplitude * w * dm.cos(w * t)
+        return 0.0 * t
+
     def x_e(self, t):
         """Surface position at time t (float or AutoDiffXd)."""
         if self.shape == "slope":

@@ -1,0 +1,77 @@
+"""The 1-D plant on Drake hydroelastic contact (probe on a PD prismatic joint over a pad)."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.multibody.math import SpatialForce_
+
+from usdrake.plants.sim1d import surface_profile
+from usdrake.scenario import Scenario, ScenarioError
+from usdrake.simulate import simulate
+from usdrake.systems import ProbeContactForce, SurfaceMotion, SurfaceProfile, WeldForceReading
+
+HYDRO = Scenario(contact="hydroelastic", servo="second_order")
+
+
+@pytest.mark.parametrize("k_e", [1000.0, 5000.0])
+def test_pad_stiffness_matches_stated_modulus(k_e):
+    """E = k_e (h/2) / A: the pressure field of a compliant box is linear in depth up to h/2,
+    so a flat rigid face of area A sees k_e; 2 % leaves room for the pad's PD sag model."""
+    r = simulate(HYDRO.replace(controller="ac", k_e=k_e, duration=2.0))
+    s = r.signals
+    k_measured = s["f_c"][-1] / (s["x_e"][-1] - s["x"][-1])
+    assert k_measured == pytest.approx(k_e, rel=0.02)
+
+
+def test_pad_follows_the_surface_profile():
+    r = simulate(HYDRO.replace(controller="aac", surface="sine", duration=1.0))
+    profile = surface_profile(r.scenario)
+    expected = np.array([profile.x_e(t) for t in r.t])
+    assert np.max(np.abs(r.signals["x_e"] - expected)) < 1e-4
+
+
+def test_aac_keeps_the_servo_compliance_error_and_iaac_removes_it():
+    """With a PD inner loop x - x_d = f_c / K_p, so AAC settles at
+    f_c - f_d = -(k / K_p) f_c / (1 + k / k_e_hat) (this project's derivation); IAAC's
+    integral removes it over its slow time constant."""
+    aac = simulate(HYDRO.replace(controller="aac", duration=8.0))
+    iaac = simulate(HYDRO.replace(controller="iaac", duration=8.0))
+    s = HYDRO
+    k_p = (s.carriage_mass + s.probe_mass) * (2 * math.pi * s.servo_bandwidth_hz) ** 2
+    f_c = aac.signals["f_c"][-1]
+    k_hat = aac.metrics["final_k_e_hat"]
+    predicted = -(s.k / k_p) * f_c / (1.0 + s.k / k_hat)
+    assert f_c - s.f_d == pytest.approx(predicted, rel=0.05)
+    assert abs(iaac.signals["f_c"][-1] - s.f_d) < 0.5 * abs(f_c - s.f_d)
+
+
+def test_hydroelastic_needs_a_physical_servo():
+    with pytest.raises(ScenarioError, match="servo = 'ideal' with contact = 'hydroelastic'"):
+        Scenario(contact="hydroelastic", servo="ideal").validate()
+
+
+def test_weld_reading_and_surface_motion_closed_form_and_autodiff():
+    reading = WeldForceReading(1, 4.905)
+    ctx = reading.CreateDefaultContext()
+    forces = [
+        SpatialForce_[float]([0, 0, 0], [0, 0, 1.0]),
+        SpatialForce_[float]([0, 0, 0], [0, 0, -3.0]),
+    ]
+    reading.get_input_port().FixValue(ctx, forces)
+    assert reading.get_output_port().Eval(ctx)[0] == pytest.approx(4.905 + 3.0)
+    ad = reading.ToAutoDiffXd()
+    ad_ctx = ad.CreateDefaultContext()
+    ad.get_input_port().FixValue(
+        ad_ctx, [SpatialForce_[AutoDiffXd]([0, 0, 0], [0, 0, AutoDiffXd(v)]) for v in (1.0, -3.0)]
+    )
+    assert ad.get_output_port().Eval(ad_ctx)[0].value() == pytest.approx(7.905)
+
+    motion = SurfaceMotion(SurfaceProfile("sine", 0.0, amplitude=0.003, frequency=0.5))
+    ctx = motion.CreateDefaultContext()
+    ctx.SetTime(0.0)
+    w = 2 * math.pi * 0.5
+    assert motion.get_output_port().Eval(ctx) == pytest.approx([0.0, 0.003 * w])
+    assert motion.ToAutoDiffXd() is not None
+    assert ProbeContactForce(None).ToAutoDiffXd() is not None

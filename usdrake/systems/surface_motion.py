@@ -1,0 +1,36 @@
+"""SurfaceMotion: the prescribed motion of the skin surface, as a desired joint state."""
+
+from __future__ import annotations
+
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from usdrake.systems.skin_contact import SurfaceProfile
+
+
+@TemplateSystem.define("SurfaceMotion_")
+def SurfaceMotion_(T):
+    class Impl(LeafSystem_[T]):
+        """Output ``desired_state`` = [x_e(t), dx_e/dt(t)] [m, m/s] of a SurfaceProfile, to drive
+        a compliant pad on a PD-actuated prismatic joint (flat, slope and sine surfaces of
+        section 4 in the hydroelastic 1-D plant). No inputs, no state."""
+
+        def _construct(self, surface: SurfaceProfile, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            self.surface = surface
+            self.DeclareVectorOutputPort(
+                "desired_state", 2, self._calc, prerequisites_of_calc={self.time_ticket()}
+            )
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, other.surface, converter=converter)
+
+        def _calc(self, context, output) -> None:
+            t = context.get_time()
+            output.SetAtIndex(0, self.surface.x_e(t))
+            output.SetAtIndex(1, self.surface.v_e(t))
+
+    return Impl
+
+
+SurfaceMotion = SurfaceMotion_[None]
