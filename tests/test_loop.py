@@ -113,3 +113,16 @@ def test_whole_diagram_converts_to_autodiff_and_simulates():
 def test_rls_needs_sampled_controller():
     with pytest.raises(ValueError, match="needs the sampled controller"):
         build_diagram(Scenario(estimator="rls", continuous=True))
+
+
+def test_scenario_switches_on_ft_sensor_and_compensation():
+    """With ft_sensor the controller reads compensated raw F/T data; tared but without
+    gravity compensation (zero_only) the tool weight along the probe stays in the error."""
+    from usdrake.plants.ft_chain import FTChainConfig
+
+    s = Scenario(controller="iaac", ft_sensor=True, k_i=5.0, integrate_in_contact_only=True)
+    full = simulate(s.replace(duration=6.0))
+    tared = simulate(s.replace(duration=6.0, ft_compensation="zero_only"))
+    weight = FTChainConfig().weight_along_probe()
+    assert full.metrics["steady_band"]["mean"] == pytest.approx(s.f_d, abs=0.1)
+    assert tared.metrics["steady_band"]["mean"] - s.f_d == pytest.approx(weight, abs=0.1)

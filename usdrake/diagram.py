@@ -46,6 +46,14 @@ def build_diagram(
     else:
         plant = add_sim1d_plant(builder, scenario)
     ctrl = add_force_controller(builder, scenario)
+    if sensor_chain is None and scenario.ft_sensor:
+        from usdrake.plants.ft_chain import FTChainConfig, make_ft_chain
+
+        sensor_chain = make_ft_chain(
+            FTChainConfig(
+                compensation=scenario.ft_compensation, probe_tilt_deg=scenario.probe_tilt_deg
+            )
+        )
     measured = plant.f_c if sensor_chain is None else sensor_chain(builder, scenario, plant.f_c)
     for port in ctrl.f_c:
         builder.Connect(measured, port)

@@ -116,6 +116,15 @@ class Scenario:
     servo_damping: float = 0.9
     """Damping ratio of the second-order servo [-]."""
 
+    # --- F/T sensor + gravity compensation (eq. 1-6) between plant and controller ---
+    ft_sensor: bool = False
+    """Route the contact force through FTSensor (bias, drift, tool gravity, noise,
+    quantisation) and GravityCompensator before the controller sees it."""
+    ft_compensation: str = "full"
+    """``full`` (eq. 1), ``zero_only`` (tare only: the tool weight stays in f_c) or ``off``."""
+    probe_tilt_deg: float = 0.0
+    """Tilt of the probe axis from vertical [deg] (changes the tool-weight component)."""
+
     # --- hydroelastic 1-D plant (contact: hydroelastic) ---
     plant_time_step: float = 0.001
     """MultibodyPlant time step [s]."""
@@ -171,6 +180,8 @@ class Scenario:
         _range("servo_bandwidth_hz", self.servo_bandwidth_hz, 1e-3, 1e4, "in Hz")
         _range("servo_damping", self.servo_damping, 1e-3, 10.0, "a damping ratio")
         _range("duration", self.duration, 1e-6, 3600.0, "simulated seconds")
+        _choice("ft_compensation", self.ft_compensation, ("full", "zero_only", "off"))
+        _range("probe_tilt_deg", self.probe_tilt_deg, 0.0, 90.0, "a probe tilt in degrees")
         _range("plant_time_step", self.plant_time_step, 1e-5, 0.01, "a MultibodyPlant step")
         _range("pad_thickness", self.pad_thickness, 1e-3, 1.0, "a pad thickness in m")
         _range("probe_face_x", self.probe_face_x, 1e-3, 0.5, "a probe face size in m")

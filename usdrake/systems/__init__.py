@@ -2,6 +2,8 @@
 
 from usdrake.systems.adaptive_estimator import AdaptiveEstimator, AdaptiveEstimator_
 from usdrake.systems.contact_force import ProbeContactForce, ProbeContactForce_
+from usdrake.systems.ft_sensor import FTSensor, FTSensor_, FTSensorParams
+from usdrake.systems.gravity_compensator import GravityCompensator, GravityCompensator_
 from usdrake.systems.integral_admittance import IntegralAdmittance, IntegralAdmittance_
 from usdrake.systems.position_servo import PositionServo1D, PositionServo1D_
 from usdrake.systems.rls_estimator import RlsEstimator, RlsEstimator_
@@ -12,6 +14,11 @@ from usdrake.systems.weld_force import WeldForceReading, WeldForceReading_
 __all__ = [
     "AdaptiveEstimator",
     "AdaptiveEstimator_",
+    "FTSensor",
+    "FTSensorParams",
+    "FTSensor_",
+    "GravityCompensator",
+    "GravityCompensator_",
     "IntegralAdmittance",
     "ProbeContactForce",
     "ProbeContactForce_",

@@ -1,0 +1,29 @@
+"""Parameter identification: F/T sensor zero, tool gravity and base tilt (paper eq. 3-6)."""
+
+from usdrake.identification.gravity import (
+    PARAM_NAMES,
+    PARAM_UNITS,
+    DegeneratePoseSetError,
+    FreeSpaceCheck,
+    GravityFit,
+    GravityParams,
+    PosePlan,
+    free_space_check,
+    identify_gravity,
+    plan_poses,
+    simulate_pose_data,
+)
+
+__all__ = [
+    "PARAM_NAMES",
+    "PARAM_UNITS",
+    "DegeneratePoseSetError",
+    "FreeSpaceCheck",
+    "GravityFit",
+    "GravityParams",
+    "PosePlan",
+    "free_space_check",
+    "identify_gravity",
+    "plan_poses",
+    "simulate_pose_data",
+]

@@ -1,0 +1,83 @@
+"""GravityCompensator: the contact wrench from a raw F/T reading, paper eq. 1 (and torques).
+
+Frames and signs as in :mod:`usdrake.identification.gravity` (wrench ``[f; tau]`` in {S} about
+the origin of {S}; ``R_BS`` row-major 9-vector).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from usdrake.identification.gravity import GravityParams, gravity_wrench_generic
+
+COMPENSATION_MODES = ("full", "zero_only", "off")
+
+
+@TemplateSystem.define("GravityCompensator_")
+def GravityCompensator_(T):
+    class Impl(LeafSystem_[T]):
+        """Eq. 1 with identified parameters: F_c = F - F_0 - R_SB g_B, and for the torques
+        M_c = M - M_0 - p x (R_SB g_B) (eq. 3-5).
+
+        ``mode``: ``full`` (eq. 1), ``zero_only`` (subtract the sensor zero F_0, M_0 only: a
+        tared sensor without gravity compensation), ``off`` (raw reading passed through).
+        Input ``F_raw_S`` (6) [N, N m]: raw reading ``[F; M]`` in {S}.
+        Input ``R_BS`` (9): sensor orientation in {B}, row-major.
+        Output ``F_c_S`` (6) [N, N m]: estimated contact wrench on the tool, in {S}, about the
+        origin of {S}.
+        Output ``f_c`` (1) [N]: normal contact force the controller uses,
+        ``f_c = -probe_axis_S . f_c_S``, where ``probe_axis_S`` is the unit probe axis in {S}
+        pointing towards the tip (default z_S). The skin pushes the tip back towards the
+        sensor, so pressing gives f_c > 0 (the 1-D convention of eq. 7).
+        """
+
+        def _construct(
+            self,
+            params: GravityParams,
+            mode: str = "full",
+            probe_axis_S: Sequence[float] = (0.0, 0.0, 1.0),
+            converter=None,
+        ) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            if mode not in COMPENSATION_MODES:
+                raise ValueError(f"mode = {mode!r} is not one of {COMPENSATION_MODES}")
+            axis = np.asarray(probe_axis_S, float)
+            if axis.shape != (3,) or not abs(np.linalg.norm(axis) - 1.0) < 1e-9:
+                raise ValueError(f"probe_axis_S = {probe_axis_S!r} must be a unit 3-vector")
+            self.params, self.mode, self.probe_axis_S = params, mode, tuple(axis.tolist())
+            self.DeclareVectorInputPort("F_raw_S", 6)
+            self.DeclareVectorInputPort("R_BS", 9)
+            self.DeclareVectorOutputPort("F_c_S", 6, self._calc_wrench)
+            self.DeclareVectorOutputPort("f_c", 1, self._calc_f_c)
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, other.params, other.mode, other.probe_axis_S, converter=converter)
+
+        def _wrench(self, context) -> list:
+            F = self.get_input_port(0).Eval(context)
+            R = self.get_input_port(1).Eval(context)
+            if self.mode == "off":
+                return [F[i] for i in range(6)]
+            zero = (*self.params.F_0, *self.params.M_0)
+            if self.mode == "zero_only":
+                return [F[i] - zero[i] for i in range(6)]
+            grav = gravity_wrench_generic(self.params, R)
+            return [F[i] - zero[i] - grav[i] for i in range(6)]
+
+        def _calc_wrench(self, context, output: BasicVector_[T]) -> None:
+            for i, v in enumerate(self._wrench(context)):
+                output.SetAtIndex(i, v)
+
+        def _calc_f_c(self, context, output: BasicVector_[T]) -> None:
+            w = self._wrench(context)
+            a = self.probe_axis_S
+            output.SetAtIndex(0, -(a[0] * w[0] + a[1] * w[1] + a[2] * w[2]))
+
+    return Impl
+
+
+GravityCompensator = GravityCompensator_[None]
