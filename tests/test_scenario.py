@@ -68,3 +68,13 @@ def test_k_i_effective_by_controller():
     assert Scenario(controller="ac").k_i_effective == 0.0
     assert Scenario(controller="aac").k_i_effective == 0.0
     assert Scenario(controller="iaac", k_i=0.3).k_i_effective == 0.3
+
+
+def test_k_i_guard_refuses_or_warns_beyond_the_stability_bound():
+    with pytest.raises(ScenarioError, match=r"k_i = 160.0 is not below the stability bound"):
+        Scenario(k_i=160.0).validate()  # bound 151.1 at k_e = 2000 N/m, T = 2 ms
+    with pytest.warns(RuntimeWarning, match="stability bound"):
+        Scenario(k_i=160.0, allow_unstable_k_i=True).validate()
+    Scenario(controller="aac", k_i=160.0).validate()  # k_i unused by AAC (eq. 9)
+    with pytest.raises(ScenarioError, match="second-order servo 20 Hz"):
+        Scenario(k_i=100.0, servo="second_order").validate()  # the servo lowers it to ~63

@@ -34,6 +34,10 @@ class ScenarioError(ValueError):
     """A scenario field has a value outside its allowed range."""
 
 
+_K_I_BOUNDS: dict[tuple, float] = {}
+"""Cache of k_i bounds per loop (m, b, k, k_e, servo, bandwidth, damping, period)."""
+
+
 @dataclass
 class Scenario:
     """One run of the 1-D loop. Defaults: paper Table 1 and section 4 (f_d = 20 N, T = 2 ms).
@@ -60,6 +64,9 @@ class Scenario:
     integrate_in_contact_only: bool = False
     """Anti-windup (this project): integrate f_e only while f_c > contact_threshold. False is
     eq. 34 as written, whose integral also runs in free space (f_e = -f_d there)."""
+    allow_unstable_k_i: bool = False
+    """Validation refuses an IAAC k_i at or above the numerical stability bound of the
+    scenario's own loop (``usdrake.analysis.stability.check_k_i``); true only warns."""
     continuous: bool = False
     """Continuous-time controller states instead of the sampled (ZOH) controller."""
 
@@ -196,7 +203,35 @@ class Scenario:
             )
         for name in ("x_e_hat0", "x_e0", "x0", "v0"):
             _range(name, getattr(self, name), -10.0, 10.0, "a position/velocity in m, m/s")
+        self._check_k_i_bound()
         return self
+
+    def _check_k_i_bound(self) -> None:
+        """The k_i guard (eq. 39, verified and tightened by linearization, issue 3). The bound
+        falls as the skin stiffens, so it is taken at max(k_e_hat0, k_e): the controller's
+        knowledge and, in simulation, the true skin (a k_e_hat0 below the truth would make the
+        bound optimistic)."""
+        if self.controller != "iaac" or self.k_i == 0.0:
+            return
+        from threadpoolctl import threadpool_limits
+
+        from usdrake.analysis.stability import check_k_i
+
+        key = (
+            self.m,
+            self.b,
+            self.k,
+            max(self.k_e_hat0, self.k_e),
+            self.servo,
+            self.servo_bandwidth_hz,
+            self.servo_damping,
+            self.period,
+        )
+        bound = _K_I_BOUNDS.get(key)
+        if bound is None or self.k_i >= bound:
+            with threadpool_limits(limits=1, user_api="blas"):  # tiny matrices: 1 thread
+                bound = check_k_i(self, allow_unstable=self.allow_unstable_k_i, k_e=key[3])
+            _K_I_BOUNDS[key] = bound
 
     @property
     def k_i_effective(self) -> float:

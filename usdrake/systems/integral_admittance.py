@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
-from scipy.signal import cont2discrete
+from scipy.linalg import expm
 
 
 def admittance_matrices(m: float, b: float, k: float, k_i: float) -> tuple[np.ndarray, np.ndarray]:
@@ -17,6 +17,15 @@ def admittance_matrices(m: float, b: float, k: float, k_i: float) -> tuple[np.nd
     a = np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, k_i / m], [0.0, 0.0, 0.0]])
     bvec = np.array([[0.0], [1.0 / m], [1.0]])
     return a, bvec
+
+
+def zoh(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation: expm([[A, B], [0, 0]] h) = [[Ad, Bd], [0, I]]."""
+    n = a.shape[0]
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n], aug[:n, n] = a, b
+    phi = expm(aug * h)
+    return phi[:n, :n], phi[:n, n]
 
 
 @TemplateSystem.define("IntegralAdmittance_")
@@ -71,20 +80,9 @@ def IntegralAdmittance_(T):
                 self.DeclareContinuousState(s0)
                 state_ticket = self.xc_ticket()
             else:
-                ad, bd, *_ = cont2discrete((self.A, self.B, np.eye(3), np.zeros((3, 1))), time_step)
-                self.Ad, self.Bd = ad, bd[:, 0]
+                self.Ad, self.Bd = zoh(self.A, self.B[:, 0], time_step)
                 # Response to f_e held over one period with z's input gated off (anti-windup):
-                gated_a = self.A.copy()
-                _, bd_y, *_ = cont2discrete(
-                    (
-                        gated_a,
-                        np.array([[0.0], [1.0 / self.m], [0.0]]),
-                        np.eye(3),
-                        np.zeros((3, 1)),
-                    ),
-                    time_step,
-                )
-                self.Bd_gated = bd_y[:, 0]
+                _, self.Bd_gated = zoh(self.A, np.array([0.0, 1.0 / self.m, 0.0]), time_step)
                 # Scalar copies for the per-step update (numpy overhead dominates 3-vectors).
                 self._ad = [[float(v) for v in row] for row in self.Ad]
                 self._bd = [float(v) for v in self.Bd]

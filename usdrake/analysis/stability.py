@@ -1,0 +1,772 @@
+"""Stability of the IAAC loop and the k_i bound (paper section 3.2, eq. 34-40).
+
+Three ways to the bound on the integral gain k_i:
+
+* **Formula** (paper): the characteristic polynomial m s^3 + b s^2 + (k + k_e) s + k_i k_e
+  (eq. 36), its Routh array (eq. 37), the bound k_i* = b (k + k_e) / (m k_e) (eq. 39) and the
+  simplification k_i* ~ b/m for k_e >> k (eq. 40). python-control gives the same number as the
+  gain margin of the root-locus open loop k_e / (s (m s^2 + b s + k + k_e)).
+* **Drake linearization** of a closed loop built from the project's own LeafSystems
+  (:class:`~usdrake.systems.IntegralAdmittance`, :class:`~usdrake.systems.SkinContact1D`,
+  :class:`~usdrake.systems.PositionServo1D`; the estimator frozen, i.e. a constant
+  x_r = x_e_hat - f_d / k_e_hat, eq. 33), probe in contact at its equilibrium.
+  Continuous variant: ``Linearize`` -> eigenvalues of A; sampled variant: the Jacobian of the
+  map from one controller sample to the next: the AutoDiff Jacobian (``ToAutoDiffXd``) of the
+  unique periodic discrete update, composed with the exact flow of the continuous servo over
+  one period when the loop is hybrid (checked against ``Linearize`` where it applies, the
+  single-group all-discrete loop, and against an independent scipy model).
+* **Bisection** on k_i of the largest real part (continuous) or the spectral radius minus 1
+  (sampled) gives the numerical bound, for the four loop variants of :data:`VARIANTS`
+  (``method="brent"``: Brent's bisection-safeguarded root, ~3x fewer evaluations).
+
+Performance note: python-control is imported lazily (it takes seconds to import when
+bytecode caching is off, as here), so the guard :func:`check_k_i` does not pay for it.
+
+Names: x positive away from the body, contact when x < x_e, f_c = k_e (x_e - x) (eq. 7).
+The admittance state is s = [y, y', z] with y = x_d - x_r and z = int f_e dt (eq. 34).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    Linearize,
+    LogVectorOutput,
+    Multiplexer,
+)
+from scipy.linalg import expm
+
+from usdrake.scenario import Scenario, ScenarioError
+from usdrake.systems import (
+    AdaptiveEstimator,
+    IntegralAdmittance,
+    PositionServo1D,
+    SkinContact1D,
+    SurfaceProfile,
+)
+
+if TYPE_CHECKING:
+    import control
+
+VARIANTS = ("continuous", "discrete", "servo", "both")
+"""Loop variants: ``continuous`` = continuous controller + ideal servo (the paper's eq. 36);
+``discrete`` = controller sampled at T (ZOH, eq. 34 discretised) + ideal servo;
+``servo`` = continuous controller + second-order servo; ``both`` = sampled + second-order."""
+
+K_E_SWEEP = (500.0, 20000.0)
+"""Default k_e range of the sweep [N/m] (issue 3)."""
+
+
+class UnilateralContactWarning(UserWarning):
+    """The time confirmation left the linear (in-contact) regime."""
+
+
+# --------------------------------------------------------------------------------------------
+# Formula: eq. 36-40
+# --------------------------------------------------------------------------------------------
+
+
+def char_poly(m: float, b: float, k: float, k_e: float, k_i: float) -> np.ndarray:
+    """Coefficients [m, b, k + k_e, k_i k_e] of eq. 36, highest power first."""
+    return np.array([m, b, k + k_e, k_i * k_e], dtype=float)
+
+
+def char_roots(m: float, b: float, k: float, k_e: float, k_i: float) -> np.ndarray:
+    """Roots of eq. 36 (the closed-loop poles of eq. 35), from python-control's TF poles."""
+    import control  # lazy: python-control takes seconds to import here
+
+    num = [k_e, k_e * k_i]  # f_d -> f_c numerator of eq. 35
+    return np.sort_complex(control.poles(control.tf(num, char_poly(m, b, k, k_e, k_i))))
+
+
+def closed_loop_tf(
+    m: float, b: float, k: float, k_e: float, k_i: float
+) -> control.TransferFunction:
+    """f_d -> f_c of eq. 35, k_e (s + k_i) / (m s^3 + b s^2 + (k + k_e) s + k_i k_e)."""
+    import control  # lazy: python-control takes seconds to import here
+
+    return control.tf([k_e, k_e * k_i], char_poly(m, b, k, k_e, k_i))
+
+
+def routh_array(coeffs: Sequence[float]) -> np.ndarray:
+    """Routh array of a polynomial (highest power first), eq. 37 for eq. 36.
+
+    Row j holds the s^(n-j) row; a zero first-column entry is not special-cased (returns inf/nan
+    there), which is enough for the strictly positive cubic of eq. 36.
+    """
+    c = np.asarray(coeffs, dtype=float)
+    n = len(c) - 1
+    cols = n // 2 + 1
+    table = np.zeros((n + 1, cols))
+    table[0, : len(c[0::2])] = c[0::2]
+    table[1, : len(c[1::2])] = c[1::2]
+    for j in range(2, n + 1):
+        for i in range(cols - 1):
+            a, p = table[j - 1, 0], table[j - 2, 0]
+            table[j, i] = (a * table[j - 2, i + 1] - p * table[j - 1, i + 1]) / a
+    return table
+
+
+def routh_stable(coeffs: Sequence[float]) -> bool:
+    """True when all first-column entries of :func:`routh_array` are > 0 (eq. 38 for eq. 36)."""
+    return bool(np.all(routh_array(coeffs)[:, 0] > 0.0))
+
+
+def k_i_bound_eq39(m: float, b: float, k: float, k_e: float) -> float:
+    """k_i* = b (k + k_e) / (m k_e), eq. 39 (from the s^1 row of eq. 37, eq. 38)."""
+    return b * (k + k_e) / (m * k_e)
+
+
+def k_i_bound_eq40(m: float, b: float) -> float:
+    """k_i* ~ b / m, eq. 40 (eq. 39 for k_e >> k; the infimum of eq. 39 over k_e)."""
+    return b / m
+
+
+def k_i_open_loop(m: float, b: float, k: float, k_e: float) -> control.TransferFunction:
+    """Root-locus open loop in k_i: eq. 36 = den (1 + k_i L),
+    L = k_e / (s (m s^2 + b s + k + k_e))."""
+    import control  # lazy: python-control takes seconds to import here
+
+    return control.tf([k_e], [m, b, k + k_e, 0.0])
+
+
+def k_i_bound_margin(m: float, b: float, k: float, k_e: float) -> float:
+    """Gain margin of :func:`k_i_open_loop` (python-control); equals eq. 39 analytically."""
+    import control  # lazy: python-control takes seconds to import here
+
+    gm = control.stability_margins(k_i_open_loop(m, b, k, k_e))[0]
+    return float(gm)
+
+
+def char_poly_servo(
+    m: float, b: float, k: float, k_e: float, k_i: float, w_n: float, zeta: float
+) -> np.ndarray:
+    """Eq. 36 with a second-order servo x = w_n^2 / (s^2 + 2 zeta w_n s + w_n^2) x_d:
+    s (m s^2 + b s + k)(s^2 + 2 zeta w_n s + w_n^2) + k_e w_n^2 (s + k_i) (w_n -> inf: eq. 36)."""
+    admittance = np.polymul([m, b, k, 0.0], [1.0, 2.0 * zeta * w_n, w_n**2])
+    return np.polyadd(admittance, [k_e * w_n**2, k_e * w_n**2 * k_i])
+
+
+def k_i_bound_margin_servo(
+    m: float, b: float, k: float, k_e: float, w_n: float, zeta: float
+) -> float:
+    """k_i bound with a second-order servo: gain margin (python-control) of the root-locus
+    open loop k_e w_n^2 / (s (m s^2 + b s + k)(s^2 + 2 zeta w_n s + w_n^2) + k_e w_n^2 s)."""
+    import control  # lazy: python-control takes seconds to import here
+
+    den = char_poly_servo(m, b, k, k_e, 0.0, w_n, zeta)
+    gm = control.stability_margins(control.tf([k_e * w_n**2], den))[0]
+    return float(gm)
+
+
+def sampled_loop_matrix(p: LoopParams) -> np.ndarray:
+    """Independent (scipy, no Drake) one-period map of the sampled loop, state
+    [y, y', z (, x, x')]: at t_k the controller reads f_e = -k_e dx (eq. 7) and updates
+    s+ = A_d s + B_d f_e (ZOH of eq. 34), then x_d = x_r + y+ is held over the period, through
+    the servo's ZOH equivalent (Phi, Gamma) or directly (ideal). For checking :func:`period_map`.
+    """
+    from scipy.signal import cont2discrete
+
+    from usdrake.systems.integral_admittance import admittance_matrices
+
+    a, bv = admittance_matrices(p.m, p.b, p.k, p.k_i)
+    t = p.time_step
+    ad, bd, *_ = cont2discrete((a, bv, np.eye(3), np.zeros((3, 1))), t)
+    c = np.array([[1.0, 0.0, 0.0]])
+    if p.servo == "ideal":
+        return ad - p.k_e * bd @ c
+    w = 2.0 * math.pi * p.servo_bandwidth_hz
+    a_s = np.array([[0.0, 1.0], [-(w**2), -2.0 * p.servo_damping * w]])
+    phi, gam, *_ = cont2discrete((a_s, np.array([[0.0], [w**2]]), np.eye(2), np.zeros((2, 1))), t)
+    s_s, s_w = ad, -p.k_e * bd @ np.array([[1.0, 0.0]])
+    return np.block([[s_s, s_w], [gam @ c @ s_s, phi + gam @ c @ s_w]])
+
+
+# --------------------------------------------------------------------------------------------
+# The closed loop from the project's LeafSystems
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LoopParams:
+    """Parameters of the linear-in-contact probe loop (estimator frozen).
+
+    m [kg], b [N s/m], k [N/m], k_i [1/s]: admittance (eq. 34); k_e [N/m]: skin stiffness
+    (eq. 7); k_e_hat [N/m], x_e_hat [m]: frozen estimates giving x_r = x_e_hat - f_d / k_e_hat
+    (eq. 33); f_d [N]; x_e [m]: flat surface; time_step [s] or None (continuous controller);
+    servo 'ideal' | 'second_order' with bandwidth [Hz] and damping ratio.
+    """
+
+    m: float = 4.0
+    b: float = 450.0
+    k: float = 1000.0
+    k_i: float = 0.2
+    k_e: float = 2000.0
+    k_e_hat: float = 1000.0
+    x_e_hat: float = 0.0
+    f_d: float = 20.0
+    x_e: float = 0.0
+    time_step: float | None = 0.002
+    servo: str = "ideal"
+    servo_bandwidth_hz: float = 20.0
+    servo_damping: float = 0.9
+
+    @property
+    def x_r(self) -> float:
+        """Frozen reference x_r = x_e_hat - f_d / k_e_hat [m] (eq. 33)."""
+        return self.x_e_hat - self.f_d / self.k_e_hat
+
+    @property
+    def sampled(self) -> bool:
+        """True for the sampled controller (time_step is a period), False if continuous."""
+        return self.time_step is not None
+
+    def variant(self, name: str, time_step: float = 0.002) -> LoopParams:
+        """These parameters for one of :data:`VARIANTS` (time_step used by the sampled ones)."""
+        if name not in VARIANTS:
+            raise ValueError(f"variant = {name!r} is not one of {VARIANTS}")
+        period = time_step if name in ("discrete", "both") else None
+        servo = "second_order" if name in ("servo", "both") else "ideal"
+        return replace(self, time_step=period, servo=servo)
+
+    def equilibrium(self) -> dict[str, float]:
+        """In-contact equilibrium: f_c = f_d, x = x_e - f_d/k_e, y = x - x_r, z = k y / k_i
+        (eq. 34 with f_e = 0 and y'' = y' = 0). Needs k_i > 0."""
+        x = self.x_e - self.f_d / self.k_e
+        y = x - self.x_r
+        return {"x": x, "y": y, "z": self.k * y / self.k_i if self.k_i > 0.0 else 0.0}
+
+
+def loop_params(scenario: Scenario, k_e: float | None = None, **changes: float | str) -> LoopParams:
+    """:class:`LoopParams` of a scenario: its m, b, k, k_i (IAAC's; 0 for AC/AAC), k_e (or the
+    given one), initial estimates, f_d, x_e0, controller period (None if continuous) and servo."""
+    p = LoopParams(
+        m=scenario.m,
+        b=scenario.b,
+        k=scenario.k,
+        k_i=scenario.k_i_effective,
+        k_e=scenario.k_e if k_e is None else float(k_e),
+        k_e_hat=scenario.k_e_hat0,
+        x_e_hat=scenario.x_e_hat0,
+        f_d=scenario.f_d,
+        x_e=scenario.x_e0,
+        time_step=scenario.period,
+        servo=scenario.servo,
+        servo_bandwidth_hz=scenario.servo_bandwidth_hz,
+        servo_damping=scenario.servo_damping,
+    )
+    return replace(p, **changes)
+
+
+@dataclass
+class ProbeLoop:
+    """A built closed loop and a context at its in-contact equilibrium (+ optional offset)."""
+
+    params: LoopParams
+    diagram: Diagram
+    context: Context
+    num_continuous: int
+    num_discrete: int
+
+
+def build_probe_loop(
+    p: LoopParams, log_period: float | None = None, frozen_estimator: bool = False
+) -> ProbeLoop:
+    """Closed loop of IntegralAdmittance (eq. 34) -> [PositionServo1D] -> SkinContact1D (eq. 7)
+    -> f_c back, with constant sources f_d and x_r (frozen estimator, eq. 33); context at the
+    in-contact equilibrium. An ideal servo is the identity x = x_d, so it is wired directly
+    (no system, no state). ``log_period``: add a logger of [f_c, x] named 'log'.
+    ``frozen_estimator``: take x_r from an AdaptiveEstimator with ``adapt=False`` instead of a
+    constant source; its two held states add two eigenvalues at 0 (continuous) or 1 (sampled)
+    and a second discrete state group (for checking the multi-group path of
+    :func:`period_map`; not for bounds).
+    """
+    if p.k_i <= 0.0:
+        raise ValueError(f"k_i = {p.k_i!r}: the in-contact equilibrium needs k_i > 0")
+    eq = p.equilibrium()
+    builder = DiagramBuilder()
+    skin = builder.AddNamedSystem(
+        "skin_contact", SkinContact1D(p.k_e, SurfaceProfile("flat", p.x_e))
+    )
+    adm = builder.AddNamedSystem(
+        "admittance", IntegralAdmittance(p.m, p.b, p.k, p.k_i, p.time_step, y0=eq["y"])
+    )
+    f_d = builder.AddNamedSystem("f_d", ConstantVectorSource([p.f_d]))
+    builder.Connect(skin.GetOutputPort("f_c"), adm.GetInputPort("f_c"))
+    builder.Connect(f_d.get_output_port(), adm.GetInputPort("f_d"))
+    estimator = None
+    if frozen_estimator:
+        estimator = builder.AddNamedSystem(
+            "estimator",
+            AdaptiveEstimator(p.k_e_hat, p.x_e_hat, adapt=False, time_step=p.time_step),
+        )
+        builder.Connect(skin.GetOutputPort("f_c"), estimator.GetInputPort("f_c"))
+        builder.Connect(f_d.get_output_port(), estimator.GetInputPort("f_d"))
+        builder.Connect(estimator.GetOutputPort("x_r_hat"), adm.GetInputPort("x_r"))
+    else:
+        x_r = builder.AddNamedSystem("x_r", ConstantVectorSource([p.x_r]))
+        builder.Connect(x_r.get_output_port(), adm.GetInputPort("x_r"))
+    if p.servo == "ideal":
+        builder.Connect(adm.GetOutputPort("x_d"), skin.get_input_port())
+        x_port = adm.GetOutputPort("x_d")
+    else:
+        servo = builder.AddNamedSystem(
+            "servo",
+            PositionServo1D(p.servo, p.servo_bandwidth_hz, p.servo_damping, eq["x"], 0.0),
+        )
+        builder.Connect(adm.GetOutputPort("x_d"), servo.get_input_port())
+        builder.Connect(servo.get_output_port(), skin.get_input_port())
+        x_port = servo.get_output_port()
+    if estimator is not None:
+        builder.Connect(x_port, estimator.GetInputPort("x"))
+    if log_period is not None:
+        mux = builder.AddNamedSystem("log_mux", Multiplexer([1, 1]))
+        builder.Connect(skin.GetOutputPort("f_c"), mux.get_input_port(0))
+        builder.Connect(x_port, mux.get_input_port(1))
+        LogVectorOutput(mux.get_output_port(), builder, log_period).set_name("log")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    loop = ProbeLoop(
+        p,
+        diagram,
+        context,
+        context.num_continuous_states(),
+        context.num_total_states() - context.num_continuous_states(),
+    )
+    set_loop_state(loop, np.zeros(3))
+    return loop
+
+
+def set_loop_state(loop: ProbeLoop, offset: np.ndarray) -> None:
+    """Set the context to the equilibrium plus ``offset`` = [dy, dy', dz] of the admittance
+    state (the servo, if any, starts at rest at the equilibrium x)."""
+    eq = loop.params.equilibrium()
+    s = np.array([eq["y"], 0.0, eq["z"]]) + np.asarray(offset, dtype=float)
+    ctx = loop.context
+    adm = loop.diagram.GetSubsystemByName("admittance")
+    adm_ctx = adm.GetMyMutableContextFromRoot(ctx)
+    if loop.params.sampled:
+        adm_ctx.SetDiscreteState(s)
+    else:
+        adm_ctx.SetContinuousState(s)
+    if loop.params.servo != "ideal":
+        servo = loop.diagram.GetSubsystemByName("servo")
+        servo.GetMyMutableContextFromRoot(ctx).SetContinuousState([eq["x"], 0.0])
+
+
+def continuous_state_matrix(loop: ProbeLoop, check_equilibrium: bool = True) -> np.ndarray:
+    """A of Drake's ``Linearize`` of a continuous loop at its context (equilibrium checked to
+    1e-6 when asked). Its eigenvalues are the closed-loop poles (eq. 36 for the ideal servo)."""
+    if loop.params.sampled:
+        raise ValueError("continuous_state_matrix needs a continuous loop (time_step=None)")
+    tol = 1e-6 if check_equilibrium else math.inf
+    lin = Linearize(loop.diagram, loop.context, equilibrium_check_tolerance=tol)
+    return np.asarray(lin.A())
+
+
+def period_map(loop: ProbeLoop, use_linearize: bool = False) -> np.ndarray:
+    """Jacobian of the map from the state just before one controller sample to the state just
+    before the next, at the loop's context (sampled loops).
+
+    Drake applies the periodic discrete update at t_k (using the state before it), then
+    integrates the continuous states over [t_k, t_k + T] with the discrete state held. So
+    M = expm([[A_cc, A_cd], [0, 0]] T) [[I, 0], [J_dc, J_dd]] with A_c* the AutoDiff Jacobian
+    of the time derivatives and J_d* that of the unique periodic discrete update (both taken on
+    ``diagram.ToAutoDiffXd()``), state ordered [continuous, discrete]. With no continuous state
+    M = J_dd; ``use_linearize=True`` then takes it from Drake's ``Linearize`` instead.
+    """
+    p = loop.params
+    if not p.sampled:
+        raise ValueError("period_map needs a sampled loop (time_step > 0)")
+    nc, nd = loop.num_continuous, loop.num_discrete
+    if nc == 0 and use_linearize:
+        lin = Linearize(loop.diagram, loop.context, equilibrium_check_tolerance=1e-6)
+        return np.asarray(lin.A())
+    ad = loop.diagram.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    xc = loop.context.get_continuous_state_vector().CopyToVector()
+    groups = loop.context.get_discrete_state()
+    sizes = [groups.get_vector(i).size() for i in range(groups.num_groups())]
+    xd = np.concatenate([groups.get_vector(i).CopyToVector() for i in range(len(sizes))])
+    z = InitializeAutoDiff(np.concatenate([xc, xd]))[:, 0]
+    if nc:
+        ctx.SetContinuousState(z[:nc])
+    offsets = np.cumsum([nc, *sizes])
+    for i in range(len(sizes)):
+        ctx.SetDiscreteState(i, z[offsets[i] : offsets[i + 1]])
+    upd = ad.EvalUniquePeriodicDiscreteUpdate(ctx)
+    j_d = ExtractGradient(
+        np.concatenate([upd.get_vector(i).get_value() for i in range(len(sizes))])
+    )
+    if nc == 0:
+        return j_d
+    # Derivatives leaf by leaf (the diagram's own EvalTimeDerivatives would also call
+    # DoCalcTimeDerivatives of the discrete IntegralAdmittance, which fails on its empty
+    # continuous state); leaves are stacked in the diagram's continuous-state order.
+    rows = [
+        ExtractGradient(leaf.EvalTimeDerivatives(leaf.GetMyContextFromRoot(ctx)).CopyToVector())
+        for leaf in ad.GetSystems()
+        if leaf.num_continuous_states() > 0
+    ]
+    a_c = np.vstack(rows)
+    a_aug = np.zeros((nc + nd, nc + nd))
+    a_aug[:nc] = a_c
+    jump = np.eye(nc + nd)
+    jump[nc:] = j_d
+    return expm(a_aug * p.time_step) @ jump
+
+
+def loop_eigenvalues(p: LoopParams) -> np.ndarray:
+    """Closed-loop eigenvalues from Drake: of A (continuous, ``Linearize``) or of the period
+    map (sampled). Sorted by real part (continuous) or modulus (sampled), descending."""
+    loop = build_probe_loop(p)
+    if p.sampled:
+        ev = np.linalg.eigvals(period_map(loop))
+        return ev[np.argsort(-np.abs(ev))]
+    ev = np.linalg.eigvals(continuous_state_matrix(loop))
+    return ev[np.argsort(-ev.real)]
+
+
+def stability_measure(p: LoopParams) -> float:
+    """< 0 iff the loop is asymptotically stable: max Re(lambda) [1/s] (continuous) or
+    max |lambda| - 1 (sampled)."""
+    ev = loop_eigenvalues(p)
+    return float(np.max(np.abs(ev)) - 1.0) if p.sampled else float(np.max(ev.real))
+
+
+def critical_mode(p: LoopParams) -> tuple[float, float]:
+    """(rate [1/s], frequency [rad/s]) of the slowest-decaying (or fastest-growing) mode:
+    Re(lambda), |Im(lambda)| (continuous) or ln|lambda| / T, |arg(lambda)| / T (sampled)."""
+    ev = loop_eigenvalues(p)[0]
+    if p.sampled:
+        return float(np.log(abs(ev)) / p.time_step), float(abs(np.angle(ev)) / p.time_step)
+    return float(ev.real), float(abs(ev.imag))
+
+
+def growth_rate(p: LoopParams) -> float:
+    """Rate [1/s] of :func:`critical_mode`: max Re(lambda) or ln(max |lambda|) / T."""
+    return critical_mode(p)[0]
+
+
+@dataclass
+class BoundResult:
+    """A numerical k_i bound: value [1/s] (0 if unstable for every k_i > 0), how it was
+    found, and the number of loop evaluations."""
+
+    k_i: float
+    variant: str
+    method: str
+    evaluations: int
+
+
+def numerical_bound(
+    p: LoopParams, rtol: float = 1e-9, grid: int = 8, method: str = "bisect"
+) -> BoundResult:
+    """Largest k_i such that the loop is stable for all k_i in (0, k_i*), from the sign of
+    :func:`stability_measure` (k_i of ``p`` is ignored).
+
+    The first unstable k_i is bracketed on a grid of ``grid`` points in (0, 1.25 * eq. 39]
+    (doubling the range while all are stable), then refined to relative width ``rtol`` by
+    ``method``: ``bisect`` (plain bisection on the sign) or ``brent`` (scipy's brentq on the
+    measure itself, bisection-safeguarded, fewer evaluations).
+    """
+    if method not in ("bisect", "brent"):
+        raise ValueError(f"method = {method!r} is not one of bisect, brent")
+    k39 = k_i_bound_eq39(p.m, p.b, p.k, p.k_e)
+    name = _variant_name(p)
+    evals = 0
+
+    def unstable(k_i: float) -> bool:
+        nonlocal evals
+        evals += 1
+        return stability_measure(replace(p, k_i=k_i)) >= 0.0
+
+    tiny = 1e-6 * k39
+    if unstable(tiny):
+        return BoundResult(0.0, name, "unstable at k_i -> 0+", evals)
+    hi_range = 1.25 * k39
+    lo = tiny
+    hi = None
+    for _ in range(40):
+        for k_i in np.linspace(hi_range / grid, hi_range, grid):
+            if k_i <= lo:
+                continue
+            if unstable(float(k_i)):
+                hi = float(k_i)
+                break
+            lo = float(k_i)
+        if hi is not None:
+            break
+        hi_range *= 2.0
+    if hi is None:
+        return BoundResult(math.inf, name, "stable on the whole search range", evals)
+    if method == "brent":
+        from scipy.optimize import brentq
+
+        def measure(k_i: float) -> float:
+            nonlocal evals
+            evals += 1
+            return stability_measure(replace(p, k_i=k_i))
+
+        root = brentq(measure, lo, hi, xtol=1e-300, rtol=max(rtol, 4.0 * np.finfo(float).eps))
+        return BoundResult(float(root), name, f"Brent, rtol {rtol:g}", evals)
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if unstable(mid):
+            hi = mid
+        else:
+            lo = mid
+    return BoundResult(0.5 * (lo + hi), name, f"bisection, rtol {rtol:g}", evals)
+
+
+def _variant_name(p: LoopParams) -> str:
+    if p.sampled:
+        return "both" if p.servo != "ideal" else "discrete"
+    return "servo" if p.servo != "ideal" else "continuous"
+
+
+# --------------------------------------------------------------------------------------------
+# Tables and sweeps
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class BoundRow:
+    """All bounds [1/s] at one k_e [N/m]: eq. 39, eq. 40, python-control gain margin, and the
+    Drake numerical bounds of each variant in :data:`VARIANTS`."""
+
+    k_e: float
+    eq39: float
+    eq40: float
+    margin: float
+    numerical: dict[str, float]
+
+    def rel(self, variant: str) -> float:
+        """(numerical - eq. 39) / eq. 39 for a variant."""
+        return self.numerical[variant] / self.eq39 - 1.0
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON-ready)."""
+        return asdict(self)
+
+
+def bound_row(
+    p: LoopParams,
+    k_e: float | None = None,
+    time_step: float = 0.002,
+    variants: Sequence[str] = VARIANTS,
+    rtol: float = 1e-9,
+    method: str = "bisect",
+) -> BoundRow:
+    """:class:`BoundRow` for ``p`` at ``k_e`` (default p.k_e); sampled variants use time_step."""
+    q = p if k_e is None else replace(p, k_e=float(k_e))
+    numerical = {
+        v: numerical_bound(q.variant(v, time_step), rtol=rtol, method=method).k_i for v in variants
+    }
+    return BoundRow(
+        k_e=q.k_e,
+        eq39=k_i_bound_eq39(q.m, q.b, q.k, q.k_e),
+        eq40=k_i_bound_eq40(q.m, q.b),
+        margin=k_i_bound_margin(q.m, q.b, q.k, q.k_e),
+        numerical=numerical,
+    )
+
+
+def k_e_grid(lo: float = K_E_SWEEP[0], hi: float = K_E_SWEEP[1], n: int = 20) -> np.ndarray:
+    """Geometric grid of n skin stiffnesses [N/m] from lo to hi."""
+    return np.geomspace(lo, hi, n)
+
+
+def sweep_k_e(
+    p: LoopParams,
+    k_e_values: Sequence[float],
+    time_step: float = 0.002,
+    variants: Sequence[str] = VARIANTS,
+    rtol: float = 1e-9,
+    method: str = "bisect",
+) -> list[BoundRow]:
+    """:func:`bound_row` for each k_e (the paper's bound eq. 39 falls with k_e toward eq. 40)."""
+    return [bound_row(p, k_e, time_step, variants, rtol, method) for k_e in k_e_values]
+
+
+def unsafe_eq40(rows: Sequence[BoundRow]) -> list[tuple[float, str, float]]:
+    """(k_e, variant, bound) where a numerical bound is below b/m, i.e. eq. 40 is not a safe
+    bound (k_i = b/m would be unstable there)."""
+    return [(r.k_e, v, b) for r in rows for v, b in r.numerical.items() if b < r.eq40]
+
+
+def pole_migration(p: LoopParams, k_i_values: Sequence[float]) -> np.ndarray:
+    """Drake closed-loop eigenvalues (rows) for each k_i (a root locus in k_i, eq. 36);
+    continuous loops give s-plane poles, sampled ones z-plane eigenvalues."""
+    return np.array([loop_eigenvalues(replace(p, k_i=float(k))) for k in k_i_values])
+
+
+# --------------------------------------------------------------------------------------------
+# Confirmation in time
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class TimeCheck:
+    """A simulation of the loop from equilibrium + a small offset of the integral state.
+
+    ``ratio``: max |f_e| over the last window / max |f_e| over the first window (after one
+    oscillation period); ``rate``: log-linear fit of the |f_e| peaks [1/s]; ``predicted``: the
+    eigenvalue growth rate [1/s]; ``in_contact``: f_c stayed > 0 (linear regime of eq. 7).
+    """
+
+    k_i: float
+    duration: float
+    ratio: float
+    rate: float
+    predicted: float
+    in_contact: bool
+    t: np.ndarray
+    f_e: np.ndarray
+
+    @property
+    def grows(self) -> bool:
+        """True if the force error envelope grew over the run (ratio > 1)."""
+        return self.ratio > 1.0
+
+
+def simulate_offset(
+    p: LoopParams, duration: float | None = None, force_offset: float = 0.2
+) -> TimeCheck:
+    """Simulate the loop (Drake Simulator) from the equilibrium with the integral state offset
+    so that k_i dz = ``force_offset`` [N] (a step of the admittance's integral force), and
+    measure decay or growth of f_e = f_c - f_d. ``duration`` defaults to 1 / |growth rate|
+    (one e-fold; at least 4 oscillation periods, at most 10 s)."""
+    predicted, omega = critical_mode(p)
+    if omega <= 0.0:
+        omega = math.sqrt((p.k + p.k_e) / p.m)  # eq. 37: the s^2 row's frequency at the bound
+    period = 2.0 * math.pi / omega
+    if duration is None:
+        duration = max(4.0 * period, min(10.0, 1.0 / max(abs(predicted), 1e-9)))
+    dt_log = p.time_step if p.sampled else min(1e-3, period / 50.0)
+    loop = build_probe_loop(p, log_period=dt_log)
+    set_loop_state(loop, np.array([0.0, 0.0, force_offset / p.k_i]))
+    sim = Simulator(loop.diagram, loop.context)
+    if loop.num_continuous:
+        integ = sim.get_mutable_integrator()
+        integ.set_target_accuracy(1e-8)
+        integ.set_maximum_step_size(min(1e-3, period / 50.0))
+    sim.AdvanceTo(duration)
+    log = loop.diagram.GetSubsystemByName("log").FindLog(sim.get_context())
+    t, data = log.sample_times(), log.data()
+    f_e = data[0] - p.f_d
+    in_contact = bool(np.all(data[0] > 0.0))
+    if not in_contact:
+        warnings.warn(
+            f"k_i = {p.k_i:g}: the probe left the skin, the run is not in the linear regime",
+            UnilateralContactWarning,
+            stacklevel=2,
+        )
+    start = t >= period
+    first = start & (t < 2.0 * period)
+    last = t >= t[-1] - period
+    ratio = float(np.max(np.abs(f_e[last])) / np.max(np.abs(f_e[first])))
+    rate = _peak_rate(t[start], f_e[start], period)
+    return TimeCheck(p.k_i, duration, ratio, rate, predicted, in_contact, t, f_e)
+
+
+def _peak_rate(t: np.ndarray, f: np.ndarray, period: float) -> float:
+    """Slope of log max|f| per half period, fitted over the run [1/s]."""
+    edges = np.arange(t[0], t[-1], 0.5 * period)
+    tt, pk = [], []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        sel = (t >= a) & (t < b)
+        if sel.any():
+            i = np.argmax(np.abs(f[sel]))
+            tt.append(t[sel][i])
+            pk.append(abs(f[sel][i]))
+    pk = np.maximum(np.array(pk), 1e-300)
+    return float(np.polyfit(np.array(tt), np.log(pk), 1)[0])
+
+
+def confirm_in_time(
+    p: LoopParams,
+    bound: float,
+    factors: Sequence[float] = (0.97, 1.03),
+    duration: float | None = None,
+) -> list[TimeCheck]:
+    """:func:`simulate_offset` at factor x bound for each factor (decay below, growth above)."""
+    return [simulate_offset(replace(p, k_i=f * bound), duration) for f in factors]
+
+
+# --------------------------------------------------------------------------------------------
+# The guard
+# --------------------------------------------------------------------------------------------
+
+
+def k_i_bound_for(scenario: Scenario, k_e: float | None = None, rtol: float = 1e-6) -> float:
+    """Numerical k_i bound [1/s] for the scenario's own m, b, k, servo (bandwidth, damping) and
+    controller period (continuous if ``scenario.continuous``), with the skin stiffness the
+    controller knows, k_e_hat0 (or ``k_e`` if given). Drake loop, grid bracket + Brent's
+    bisection-safeguarded root of the stability measure (:func:`numerical_bound`), ~20 ms.
+    Stiffer skin lowers it (eq. 39 falls toward b/m, eq. 40; sampling and a servo lower it
+    further), so a k_e_hat0 below the true k_e makes this bound optimistic."""
+    k_e_used = scenario.k_e_hat0 if k_e is None else float(k_e)
+    p = loop_params(scenario, k_e=k_e_used, k_i=1.0)
+    return numerical_bound(p, rtol=rtol, method="brent").k_i
+
+
+def check_k_i(
+    scenario: Scenario, allow_unstable: bool = False, k_e: float | None = None
+) -> float | None:
+    """Guard: raise :class:`ScenarioError` if the IAAC k_i is >= :func:`k_i_bound_for`
+    (k_e = k_e_hat0 unless given), or only warn (``RuntimeWarning``) with ``allow_unstable``.
+    Returns the bound, or None for AC/AAC (k_i unused, eq. 9)."""
+    if scenario.controller != "iaac":
+        return None
+    k_e_used = scenario.k_e_hat0 if k_e is None else float(k_e)
+    bound = k_i_bound_for(scenario, k_e=k_e_used)
+    if scenario.k_i < bound:
+        return bound
+    how = (
+        f"numerical bound of the linearized loop (Drake eigenvalues, grid + Brent bisection) "
+        f"for m = {scenario.m:g}, "
+        f"b = {scenario.b:g}, k = {scenario.k:g}, k_e = {k_e_used:g} N/m "
+        f"({'k_e_hat0' if k_e is None else 'given k_e'}), "
+        + ("continuous controller" if scenario.continuous else f"T = {scenario.time_step:g} s")
+        + (
+            ", ideal servo"
+            if scenario.servo == "ideal"
+            else f", second-order servo {scenario.servo_bandwidth_hz:g} Hz, "
+            f"zeta {scenario.servo_damping:g}"
+        )
+        + f"; eq. 39 gives {k_i_bound_eq39(scenario.m, scenario.b, scenario.k, k_e_used):.6g}, "
+        f"eq. 40 b/m = {k_i_bound_eq40(scenario.m, scenario.b):.6g}"
+    )
+    msg = f"k_i = {scenario.k_i!r} is not below the stability bound k_i* = {bound:.6g} 1/s: {how}"
+    if allow_unstable:
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        return bound
+    raise ScenarioError(msg)
+
+
+# --------------------------------------------------------------------------------------------
+# Speed
+# --------------------------------------------------------------------------------------------
+
+
+def limit_blas_threads(n: int = 1) -> int:
+    """Limit every BLAS loaded in this process (numpy's and scipy's OpenBLAS) to ``n``
+    threads, process-wide, with threadpoolctl; returns how many libraries were limited. On
+    this 2-core shared machine a multi-threaded OpenBLAS makes each tiny ``expm`` (in
+    IntegralAdmittance and :func:`period_map`) cost milliseconds instead of microseconds.
+    Same effect as ``OPENBLAS_NUM_THREADS=n`` before numpy is imported."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    threadpool_limits(limits=int(n), user_api="blas")
+    return sum(1 for lib in threadpool_info() if lib.get("user_api") == "blas")

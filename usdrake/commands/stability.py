@@ -1,0 +1,245 @@
+"""``usdrake stability``: the IAAC k_i bound by formula (eq. 39/40), by Drake linearization
+and bisection, for the sampled controller and a second-order servo, over a k_e sweep."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+from usdrake.scenario import Scenario, load_scenario
+
+HELP = "Print the k_i stability bound table (eq. 36-40 vs Drake linearization, sampled, servo)."
+
+LABELS = {
+    "continuous": "Drake Linearize, continuous, ideal servo",
+    "discrete": "Drake discrete Jacobian, T = {T:g} ms",
+    "servo": "Drake Linearize, continuous + servo {bw:g} Hz",
+    "both": "Drake discrete T = {T:g} ms + servo {bw:g} Hz",
+}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", nargs="?", help="scenario YAML (defaults: paper Table 1)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a scenario field (repeatable)",
+    )
+    p.add_argument(
+        "--k-e-range",
+        nargs=3,
+        type=float,
+        default=[500.0, 20000.0, 20],
+        metavar=("MIN", "MAX", "N"),
+        help="skin stiffness sweep [N/m], N geometric points (default 500 20000 20)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("bisect", "brent"),
+        default="bisect",
+        help="refinement of the numerical bound (default bisect)",
+    )
+    p.add_argument(
+        "--rtol", type=float, default=1e-9, help="relative width of the bound (default 1e-9)"
+    )
+    p.add_argument(
+        "--confirm",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="also simulate 0.97x and 1.03x each bound at the scenario's k_e for SECONDS",
+    )
+    p.add_argument("--json", help="write all bounds, the guard and the sweep to this file")
+    p.add_argument("--plot", help="write bound vs k_e and the pole migration (root locus) here")
+
+
+def _label(variant: str, scenario: Scenario) -> str:
+    return LABELS[variant].format(T=1e3 * scenario.time_step, bw=scenario.servo_bandwidth_hz)
+
+
+def format_bound_table(scenario: Scenario, row, eig_err: float) -> str:
+    """The bound table at one k_e: formula, python-control, Drake variants, rel. differences."""
+    from usdrake.analysis.stability import VARIANTS
+
+    lines = [
+        f"k_i bound at k_e = {row.k_e:g} N/m (scenario's true skin):",
+        f"  {'method':<48} {'k_i* [1/s]':>14} {'vs eq. 39':>12}",
+        f"  {'eq. 39  b (k + k_e) / (m k_e)  (Routh, eq. 37-38)':<48} {row.eq39:>14.6f} {'':>12}",
+        f"  {'eq. 40  b / m':<48} {row.eq40:>14.6f} {row.eq40 / row.eq39 - 1:>+12.4%}",
+        f"  {'python-control gain margin of eq. 36 locus':<48} {row.margin:>14.6f} "
+        f"{row.margin / row.eq39 - 1:>+12.2e}",
+    ]
+    for v in VARIANTS:
+        rel = row.rel(v)
+        rel_s = f"{rel:>+12.2e}" if abs(rel) < 1e-3 else f"{rel:>+12.4%}"
+        lines.append(f"  {_label(v, scenario):<48} {row.numerical[v]:>14.6f} {rel_s}")
+    lines.append(
+        f"  Drake eigenvalues vs roots of eq. 36 at k_i = {scenario.k_i:g}: "
+        f"max |difference| / max |root| = {eig_err:.2e}"
+    )
+    return "\n".join(lines)
+
+
+def format_sweep(rows, scenario: Scenario) -> str:
+    """One line per k_e: eq. 39, eq. 40 and each variant with its relative change."""
+    from usdrake.analysis.stability import VARIANTS, unsafe_eq40
+
+    head = f"  {'k_e [N/m]':>9} {'eq. 39':>9} " + " ".join(f"{v:>19}" for v in VARIANTS)
+    lines = [
+        f"k_i* [1/s] vs k_e (relative to eq. 39); eq. 40 b/m = {rows[0].eq40:g}; "
+        f"T = {1e3 * scenario.time_step:g} ms, servo {scenario.servo_bandwidth_hz:g} Hz "
+        f"zeta {scenario.servo_damping:g}:",
+        head,
+    ]
+    for r in rows:
+        rel = {v: r.rel(v) if abs(r.rel(v)) >= 5e-5 else 0.0 for v in VARIANTS}  # no "-0.00%"
+        cells = " ".join(f"{r.numerical[v]:>9.3f} ({rel[v]:>+7.2%})" for v in VARIANTS)
+        flag = "  <- b/m unsafe" if any(b < r.eq40 for b in r.numerical.values()) else ""
+        lines.append(f"  {r.k_e:>9.0f} {r.eq39:>9.3f} {cells}{flag}")
+    unsafe = unsafe_eq40(rows)
+    if unsafe:
+        for v in VARIANTS:
+            ks = [k for k, vv, _ in unsafe if vv == v]
+            if ks:
+                lines.append(
+                    f"eq. 40 (k_i < b/m) is NOT a safe bound for '{v}' at k_e >= {min(ks):.0f} "
+                    f"N/m in this sweep ({len(ks)} of {len(rows)} points)"
+                )
+    else:
+        lines.append("eq. 40 (k_i < b/m) is safe at every k_e of this sweep")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from usdrake.analysis import stability as st
+
+    st.limit_blas_threads(1)
+    scenario = load_scenario(args.scenario, args.set)
+    lo, hi, n = args.k_e_range
+    if not (0.0 < lo <= hi and int(n) >= 1):
+        from usdrake.scenario import ScenarioError
+
+        raise ScenarioError(f"--k-e-range {lo:g} {hi:g} {n:g}: need 0 < MIN <= MAX and N >= 1")
+    base = st.loop_params(scenario, k_i=scenario.k_i if scenario.k_i > 0 else 1.0)
+    T = scenario.time_step
+    print(
+        f"IAAC k_i stability bound: m = {scenario.m:g} kg, b = {scenario.b:g} N s/m, "
+        f"k = {scenario.k:g} N/m, T = {1e3 * T:g} ms, servo {scenario.servo_bandwidth_hz:g} Hz "
+        f"zeta {scenario.servo_damping:g}, estimator frozen (x_r = x_e_hat - f_d/k_e_hat)"
+    )
+    row = st.bound_row(base, time_step=T, rtol=args.rtol, method=args.method)
+    p_cont = base.variant("continuous")
+    drake_ev = np.sort_complex(st.loop_eigenvalues(p_cont))
+    roots = st.char_roots(base.m, base.b, base.k, base.k_e, base.k_i)
+    eig_err = float(np.max(np.abs(drake_ev - roots)) / np.max(np.abs(roots)))
+    print(format_bound_table(scenario, row, eig_err))
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        bound = st.check_k_i(scenario, allow_unstable=True)
+    loop = ("continuous" if scenario.continuous else f"T = {1e3 * T:g} ms") + (
+        " + servo" if scenario.servo != "ideal" else ", ideal servo"
+    )
+    if bound is None:
+        print(f"guard: controller {scenario.controller} does not use k_i")
+    else:
+        status = "EXCEEDS the bound" if caught else "OK"
+        print(
+            f"guard (scenario's own loop: {loop}; k_e_hat0 = {scenario.k_e_hat0:g} N/m): "
+            f"k_i = {scenario.k_i:g} vs k_i* = {bound:.6g} 1/s -> {status}"
+        )
+
+    k_e_values = st.k_e_grid(lo, hi, int(n))
+    rows = st.sweep_k_e(base, k_e_values, time_step=T, rtol=args.rtol, method=args.method)
+    print()
+    print(format_sweep(rows, scenario))
+
+    checks = []
+    if args.confirm:
+        print()
+        print(f"time confirmation at k_e = {row.k_e:g} N/m ({args.confirm:g} s from a 0.2 N step):")
+        for v in st.VARIANTS:
+            for c in st.confirm_in_time(
+                base.variant(v, T), row.numerical[v], duration=args.confirm
+            ):
+                word = "grows " if c.grows else "decays"
+                print(
+                    f"  {v:<10} k_i = {c.k_i:9.3f}: |f_e| {word} x{c.ratio:7.3f}, rate "
+                    f"{c.rate:+.4f} 1/s (eigenvalue {c.predicted:+.4f}), in contact {c.in_contact}"
+                )
+                checks.append(
+                    {
+                        "variant": v,
+                        "k_i": c.k_i,
+                        "ratio": c.ratio,
+                        "rate": c.rate,
+                        "predicted": c.predicted,
+                        "in_contact": c.in_contact,
+                    }
+                )
+    if args.json:
+        data = {
+            "scenario": scenario.to_dict(),
+            "at_scenario_k_e": row.to_dict(),
+            "eigenvalue_rel_error_vs_eq36": eig_err,
+            "guard_bound": bound,
+            "sweep": [r.to_dict() for r in rows],
+            "eq40_unsafe": [
+                {"k_e": k, "variant": v, "bound": b} for k, v, b in st.unsafe_eq40(rows)
+            ],
+            "time_confirmation": checks,
+        }
+        Path(args.json).write_text(json.dumps(data, indent=2))
+    if args.plot:
+        plot_bounds(rows, base, args.plot, scenario)
+    return 0
+
+
+def plot_bounds(rows, base, path: str, scenario: Scenario) -> None:
+    """Two panels: k_i* vs k_e (eq. 39, eq. 40, Drake variants) and the Drake pole migration
+    of the continuous loop as k_i sweeps 0 -> 1.5 eq. 39, over the roots of eq. 36."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from usdrake.analysis import stability as st
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    k_e = [r.k_e for r in rows]
+    ax1.plot(k_e, [r.eq39 for r in rows], "k-", lw=2, label="eq. 39 b(k+k_e)/(m k_e)")
+    ax1.plot(k_e, [r.eq40 for r in rows], "k--", label="eq. 40 b/m")
+    for v, style in zip(st.VARIANTS, ("o", "s-", "^-", "x--"), strict=True):
+        ax1.plot(k_e, [r.numerical[v] for r in rows], style, ms=4, label=_label(v, scenario))
+    ax1.set_xscale("log")
+    ax1.set_xlabel("skin stiffness k_e [N/m]")
+    ax1.set_ylabel("k_i* [1/s]")
+    ax1.set_title("k_i bound vs k_e")
+    ax1.grid(True, which="both", alpha=0.3)
+    ax1.legend(fontsize=7)
+    p = base.variant("continuous")
+    k39 = st.k_i_bound_eq39(p.m, p.b, p.k, p.k_e)
+    k_i = np.linspace(0.02, 1.5, 60) * k39
+    poles = st.pole_migration(p, k_i)
+    sc = None
+    for j in range(poles.shape[1]):
+        sc = ax2.scatter(poles[:, j].real, poles[:, j].imag, c=k_i, s=8, cmap="viridis")
+    roots = np.array([st.char_roots(p.m, p.b, p.k, p.k_e, x) for x in k_i[::6]])
+    ax2.plot(roots.real.ravel(), roots.imag.ravel(), "r+", ms=7, label="roots of eq. 36")
+    ax2.axvline(0.0, color="k", lw=0.8)
+    ax2.set_xlim(-max(130.0, 1.2 * p.b / p.m), 20.0)
+    ax2.set_xlabel("Re s [1/s]")
+    ax2.set_ylabel("Im s [rad/s]")
+    ax2.set_title(f"Drake poles as k_i sweeps (k_e = {p.k_e:g} N/m, eq. 39 = {k39:.1f})")
+    ax2.legend(fontsize=7)
+    fig.colorbar(sc, ax=ax2, label="k_i [1/s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
