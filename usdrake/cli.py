@@ -11,7 +11,7 @@ import importlib
 import importlib.util
 import sys
 
-COMMANDS = ("simulate", "paper", "stability", "identify")
+COMMANDS = ("simulate", "paper", "stability", "identify", "scan")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform_
 from pydrake.multibody.plant import ContactResults_
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
@@ -14,42 +15,52 @@ def ProbeContactForce_(T):
         """Ground truth for logging and metrics: what the skin feels, free of the sensor's
         inertial load.
 
-        Input ``contact_results``: MultibodyPlant ContactResults. Output ``f_c`` [N]: sum over
-        the hydroelastic contacts that involve ``probe_geometry`` of the world-z component of
-        the force on the probe (positive = skin pushes the probe up, i.e. the probe presses).
-        Point contacts (the hydroelastic fallback) are added the same way.
+        Input ``contact_results``: MultibodyPlant ContactResults. Output ``f_c`` [N]: the sum of
+        the forces on the probe from the contacts that involve ``probe_geometry``, projected on
+        world +z (1-D plant) or, with ``project_on_pose``, on +Pz of the input ``X_WP`` (the
+        probe face frame, +Pz = outward skin normal): positive when the probe presses.
+        Hydroelastic contacts and point contacts (the hydroelastic fallback) both count.
         """
 
-        def _construct(self, probe_geometry, converter=None) -> None:
+        def _construct(self, probe_geometry, project_on_pose: bool = False, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.probe_geometry = probe_geometry
+            self.project_on_pose = bool(project_on_pose)
             self.DeclareAbstractInputPort(
                 "contact_results", AbstractValue.Make(ContactResults_[T]())
             )
+            if self.project_on_pose:
+                self.DeclareAbstractInputPort("X_WP", AbstractValue.Make(RigidTransform_[T]()))
             self.DeclareVectorOutputPort("f_c", 1, self._calc)
 
         def _construct_copy(self, other, converter=None) -> None:
-            Impl._construct(self, other.probe_geometry, converter=converter)
+            Impl._construct(self, other.probe_geometry, other.project_on_pose, converter=converter)
 
         def _calc(self, context, output) -> None:
             results = self.get_input_port(0).Eval(context)
+            if self.project_on_pose:
+                axis = self.get_input_port(1).Eval(context).rotation().col(2)
+            else:
+                axis = (0.0, 0.0, 1.0)
             total = 0.0
             for i in range(results.num_hydroelastic_contacts()):
                 info = results.hydroelastic_contact_info(i)
                 surface = info.contact_surface()
-                f_z = info.F_Ac_W().translational()[2]  # on the body of geometry M
+                f = info.F_Ac_W().translational()  # on the body of geometry M
+                f_n = f[0] * axis[0] + f[1] * axis[1] + f[2] * axis[2]
                 if surface.id_M() == self.probe_geometry:
-                    total = total + f_z
+                    total = total + f_n
                 elif surface.id_N() == self.probe_geometry:
-                    total = total - f_z
+                    total = total - f_n
             for i in range(results.num_point_pair_contacts()):
                 info = results.point_pair_contact_info(i)
-                f_z = info.contact_force()[2]  # on body B
+                f = info.contact_force()  # on body B
+                f_n = f[0] * axis[0] + f[1] * axis[1] + f[2] * axis[2]
                 pair = info.point_pair()
                 if pair.id_B == self.probe_geometry:
-                    total = total + f_z
+                    total = total + f_n
                 elif pair.id_A == self.probe_geometry:
-                    total = total - f_z
+                    total = total - f_n
             output.SetAtIndex(0, total)
 
     return Impl

@@ -171,7 +171,7 @@ def FTSensor_(T):
             R = self.get_input_port(1).Eval(context)
             grav = gravity_wrench_generic(p.gravity, R)
             zero = (*p.gravity.F_0, *p.gravity.M_0)
-            n = unit_noise(p.seed, k)
+            n = _noise_block(p.seed, k // _NOISE_BLOCK)[k % _NOISE_BLOCK]  # = unit_noise(seed, k)
             vec = discrete_state.get_mutable_vector()
             for i in range(6):
                 raw = (grav[i] + zero[i]) + p.drift_rate[i] * t_k + p.noise_std[i] * float(n[i])

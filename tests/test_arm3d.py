@@ -1,0 +1,129 @@
+"""The 3-D plant: model files, the F/T weld at rest, the probe-axis adapters, a short scan."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RigidTransform_, RollPitchYaw, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
+
+from usdrake.models.arm import (
+    ARM_FILE,
+    PROBE_LENGTH,
+    PROBE_MASS,
+    TOOL_FILE,
+    UR10E_CLASS,
+    arm_urdf,
+    tool_sdf,
+)
+from usdrake.phantoms import make_phantom
+from usdrake.plants.arm3d import add_arm3d_plant, controller_plant, solve_ik
+from usdrake.scan import ScanScenario, run_scan
+from usdrake.scenario import ScenarioError
+from usdrake.systems import FramePose, ProbeAxisCommand, ProbeAxisPosition, ScanPath, WeldWrench
+
+X_WPH = RigidTransform([0.6, 0.17, 0.05])
+
+
+def test_model_files_are_current_and_parse():
+    assert ARM_FILE.read_text() == arm_urdf() and TOOL_FILE.read_text() == tool_sdf()
+    plant = controller_plant(RigidTransform())
+    assert plant.num_positions() == 6 and plant.num_actuators() == 6
+    arm = plant.GetModelInstanceByName("cobot6")
+    arm_mass = sum(plant.get_body(b).default_mass() for b in plant.GetBodyIndices(arm))
+    assert arm_mass == pytest.approx(sum(link.mass for link in UR10E_CLASS) + 4.0)
+    assert arm_mass == pytest.approx(33.5, abs=0.5)  # UR10e datasheet: 33.5 kg
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, np.zeros(6))  # stretched out along -x
+    p = plant.CalcRelativeTransform(ctx, plant.world_frame(), plant.GetFrameByName("flange"))
+    # horizontal distance from the base axis to the flange: a2 + a3 and the wrist offsets,
+    # hypot(1.184, 0.290) = 1.219 m; the datasheets' 1.30 m reach adds the wrist envelope
+    assert np.hypot(*p.translation()[:2]) == pytest.approx(np.hypot(1.18425, 0.2907), abs=1e-3)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 30.0])
+def test_weld_reaction_at_rest_is_the_probe_weight(tilt_deg):
+    """F_S_S = gravity on the probe in {S}, torque = p_SCm x f (eq. 3-5 with F_c = 0)."""
+    ph = make_phantom("flat")
+    X_WN = X_WPH @ ph.surface_frame(0.0, 0.0, math.pi / 2)
+    X_hover = X_WN @ RigidTransform(RollPitchYaw(math.radians(tilt_deg), 0, 0), [0, 0, 0.05])
+    q0 = solve_ik(controller_plant(RigidTransform()), X_hover)
+    builder = DiagramBuilder()
+    ports = add_arm3d_plant(builder, "flat", X_WPH, q0)
+    src = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_hover)))
+    builder.Connect(src.get_output_port(), ports.X_WP_d)
+    log = LogVectorOutput(ports.F_S_S, builder, 0.01)
+    rlog = LogVectorOutput(ports.R_WS, builder, 0.01)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ports.diffik.SetPositions(
+        ports.diffik.GetMyMutableContextFromRoot(sim.get_mutable_context()), q0
+    )
+    sim.AdvanceTo(0.5)
+    F = log.FindLog(sim.get_context()).data()[:, -1]
+    R_WS = rlog.FindLog(sim.get_context()).data()[:, -1].reshape(3, 3)
+    g_S = R_WS.T @ np.array([0.0, 0.0, -PROBE_MASS * 9.81])
+    assert F[:3] == pytest.approx(g_S, abs=2e-3)
+    assert F[3:] == pytest.approx(np.cross([0, 0, PROBE_LENGTH / 2], g_S), abs=2e-4)
+
+
+def test_probe_axis_adapters_closed_form_and_autodiff():
+    X_WN = RigidTransform(RollPitchYaw(0.3, -0.2, 1.0), [0.5, 0.1, 0.2])
+    cmd, pos = ProbeAxisCommand(), ProbeAxisPosition()
+    c = cmd.CreateDefaultContext()
+    cmd.GetInputPort("x_d").FixValue(c, [-0.004])
+    cmd.GetInputPort("X_WN").FixValue(c, X_WN)
+    X_WP_d = cmd.get_output_port().Eval(c)
+    expected = X_WN.translation() - 0.004 * X_WN.rotation().col(2)
+    assert X_WP_d.translation() == pytest.approx(expected)
+    p = pos.CreateDefaultContext()
+    pos.GetInputPort("X_WP").FixValue(p, X_WP_d)
+    pos.GetInputPort("X_WN").FixValue(p, X_WN)
+    assert pos.GetOutputPort("x").Eval(p)[0] == pytest.approx(-0.004)
+    assert pos.GetOutputPort("tilt").Eval(p)[0] == pytest.approx(0.0, abs=1e-6)
+    ad = pos.ToAutoDiffXd()
+    a = ad.CreateDefaultContext()
+    ad.GetInputPort("X_WP").FixValue(a, RigidTransform_[AutoDiffXd](X_WP_d.GetAsMatrix4()))
+    ad.GetInputPort("X_WN").FixValue(a, RigidTransform_[AutoDiffXd](X_WN.GetAsMatrix4()))
+    assert ad.GetOutputPort("x").Eval(a)[0].value() == pytest.approx(-0.004)
+    for system in (cmd, FramePose(1), WeldWrench(1), ScanPath([0, 1], [X_WN, X_WN])):
+        assert system.ToAutoDiffXd() is not None
+
+
+def test_scan_path_interpolates_and_holds():
+    a, b = RigidTransform([0, 0, 0]), RigidTransform(RotationMatrix.MakeZRotation(1.0), [1, 0, 0])
+    path = ScanPath([1.0, 3.0], [a, b])
+    ctx = path.CreateDefaultContext()
+    for t, x in ((0.0, 0.0), (2.0, 0.5), (5.0, 1.0)):
+        ctx.SetTime(t)
+        assert path.get_output_port().Eval(ctx).translation()[0] == pytest.approx(x)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        ScanPath([1.0, 1.0], [a, b])
+
+
+def test_scan_scenario_validation():
+    with pytest.raises(ScenarioError, match="phantom = 'liver' is not one of"):
+        ScanScenario(phantom="liver").validate()
+    with pytest.raises(ScenarioError, match="lies outside phantom 'kidney'"):
+        ScanScenario(phantom="kidney", path_end=[0.5, 0.0]).validate()
+    with pytest.raises(ScenarioError, match="scan_speed = 0.0 is outside"):
+        ScanScenario(scan_speed=0.0).validate()
+
+
+def test_short_scan_keeps_the_force_in_a_band_below_the_hard_limit():
+    """1 s: 2 mm approach, contact, 5 mm of scan. f_d = 6 N; the hard limit is 25 N (the
+    supervisor's default); the band is f_d +- 15 % once the contact has settled."""
+    sc = ScanScenario(dwell=0.5, path_start=[0.0, 0.0], path_end=[0.005, 0.0])
+    sc.controller = sc.controller.replace(
+        x0=0.002, controller="iaac", integrate_in_contact_only=True
+    )
+    r = run_scan(sc.validate(), duration=1.0)
+    f = r.signals["f_c_true"]
+    assert f.max() < 25.0
+    settled = f[r.t > 0.7]
+    assert np.all(np.abs(settled - 6.0) < 0.15 * 6.0)
+    assert np.max(np.abs(r.signals["tilt"][r.t > 0.2])) < math.radians(1.0)

@@ -1,0 +1,64 @@
+"""`usdrake scan` and the section-5 experiment table, on short runs."""
+
+import dataclasses
+
+from usdrake import experiments
+from usdrake.cli import main
+from usdrake.scan import ScanScenario, run_scan
+
+QUICK = ScanScenario(dwell=0.4, scan_speed=0.05, hold_end=0.0, retract_time=0.05)
+QUICK.controller = QUICK.controller.replace(x0=0.002)
+
+
+def test_scan_cli_writes_plot_and_meshcat_replay(tmp_path, capsys):
+    scen = tmp_path / "scan.yaml"
+    scen.write_text("phantom: sine\ndwell: 0.3\npath_end: [-0.035, 0.0]\n")
+    rc = main(
+        [
+            "scan",
+            str(scen),
+            "--controller",
+            "aac",
+            "--out",
+            str(tmp_path),
+            "--json",
+            str(tmp_path / "m.json"),
+        ]
+    )
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "AAC scan on the sine phantom" in out and "band during the scan" in out
+    html = (tmp_path / "scan_sine_aac.html").read_text()
+    assert html.startswith("<!DOCTYPE html>") and "meshcat" in html.lower()
+    assert (tmp_path / "scan_sine_aac.png").stat().st_size > 10_000
+
+
+def test_experiment_table_beside_the_paper():
+    results = {
+        ("flat", c, aw): run_scan(experiments.experiment_scenario("flat", c, aw, QUICK))
+        for c, aw in (("ac", False), ("iaac", True))
+    }
+    table = experiments.experiments_table(results)
+    assert table.count("\n") == 4 and "| flat | AC |" in table and "5.57-6.2" in table
+    header, sep = table.splitlines()[:2]
+    assert header.count("|") == sep.count("|")
+    lines = experiments.comparison_lines(results)
+    assert len(lines) == 1 and "paper 55.6 %" in lines[0]
+    for r in results.values():
+        assert r.metrics["peak_force"] < 25.0
+
+
+def test_experiment_scenarios_use_the_section5_gains():
+    sc = experiments.experiment_scenario("kidney", "iaac", False)
+    c = sc.controller
+    assert (c.f_d, c.m, c.b, c.k, c.k_e_hat0, c.alpha, c.beta, c.k_i) == (
+        6.0,
+        4.0,
+        480.0,
+        200.0,
+        1000.0,
+        1.0,
+        1.0,
+        0.2,
+    )
+    assert dataclasses.asdict(sc)["path_offset"] == experiments.PATH_ERROR["path_offset"]

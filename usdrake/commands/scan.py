@@ -1,0 +1,77 @@
+"""``usdrake scan``: a 3-D ultrasound scan on a hydroelastic phantom with the 6-DoF arm."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "Run a 3-D scan (approach, contact, scan, retract); plots and a Meshcat HTML replay."
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", nargs="?", help="ScanScenario YAML (default: flat pad, IAAC)")
+    p.add_argument("--phantom", help="override the phantom (flat, slope, sine, kidney, heart)")
+    p.add_argument("--controller", choices=("ac", "aac", "iaac"), help="override AC/AAC/IAAC")
+    p.add_argument("--out", default="out/scan", help="output folder (default out/scan)")
+    p.add_argument("--duration", type=float, help="stop early after this many seconds")
+    p.add_argument("--no-html", action="store_true", help="skip the Meshcat replay")
+    p.add_argument("--json", help="write metrics and the scenario to this file")
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
+
+
+def format_scan_metrics(metrics: dict, f_d: float) -> str:
+    if "scan_band" not in metrics:
+        return f"(stopped before the scan ended) real-time factor {metrics['real_time_factor']:.2f}"
+    b = metrics["scan_band"]
+    t0, t1 = metrics["scan_window"]
+    return "\n".join(
+        [
+            f"overshoot at contact      : {metrics['contact_overshoot']:.3f} N "
+            f"({metrics['contact_overshoot_pct']:.1f} % of f_d = {f_d:g} N)",
+            f"MSE during the scan       : {metrics['scan_mse']:.4f} N^2 "
+            f"over [{t0:.2f}, {t1:.2f}] s",
+            f"band during the scan      : {b['min']:.3f} - {b['max']:.3f} N "
+            f"(width {b['width']:.3f} N), mean {b['mean']:.3f} +- {b['std']:.3f} N",
+            f"peak over f_d, scanning   : {metrics['scan_overshoot']:.3f} N "
+            f"({metrics['scan_overshoot_pct']:.1f} % of f_d)",
+            f"peak force                : {metrics['peak_force']:.3f} N",
+            f"real-time factor          : {metrics['real_time_factor']:.2f}",
+        ]
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from usdrake.scan import load_scan_scenario, plot_scan, run_scan
+
+    sc = load_scan_scenario(args.scenario)
+    if args.phantom:
+        sc = sc.replace(phantom=args.phantom)
+    if args.controller:
+        sc = sc.replace(controller=sc.controller.replace(controller=args.controller))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meshcat = None
+    if not args.no_html:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=None, show_stats_plot=False))
+    result = run_scan(sc, progress=args.progress, meshcat=meshcat, duration=args.duration)
+    c = sc.controller
+    print(
+        f"{c.controller.upper()} scan on the {sc.phantom} phantom: f_d = {c.f_d:g} N, "
+        f"{sc.path_length * 1e3:.0f} mm at {sc.scan_speed * 1e3:g} mm/s, plant step "
+        f"{sc.plant_time_step * 1e3:g} ms, F/T noise {sc.ft_noise_std[2]:g} N; "
+        f"wall {result.wall_time:.1f} s"
+    )
+    print(format_scan_metrics(result.metrics, c.f_d))
+    tag = f"{sc.phantom}_{c.controller}"
+    written = [plot_scan(result, out / f"scan_{tag}.png")]
+    if result.html is not None:
+        html = out / f"scan_{tag}.html"
+        html.write_text(result.html)
+        written.append(html)
+    if args.json:
+        result.to_json(args.json)
+        written.append(Path(args.json))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0

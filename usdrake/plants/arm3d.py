@@ -1,0 +1,217 @@
+"""The 3-D scanning plant: 6-DoF cobot, F/T weld, ultrasound probe, hydroelastic phantom.
+
+    X_WP_d --DiffIK (Drake DifferentialInverseKinematicsIntegrator)--> q_d
+    q_d --joint PD actuators (implicit PD in the discrete MultibodyPlant) + gravity feed-forward
+        (InverseDynamics, gravity mode)--> arm --flange--> ft_body --weld "ft_sensor"--> probe
+    probe face (rigid hydroelastic) <-> phantom (compliant hydroelastic, usdrake.phantoms)
+
+This is the robot's inner position loop of the paper's Fig. 2 (q_d -> X). Exported ports:
+``X_WP_d`` (input, probe face pose command), ``X_WP`` (probe face pose), ``F_S_S`` (true load
+on the F/T sensor, [f; tau] in {S}), ``R_WS`` (sensor orientation, row-major 9-vector),
+``f_c_true`` (ground-truth normal contact force on the probe, for metrics), ``q`` (joint
+positions). The force controller connects to these through the same F/T sensor, gravity
+compensator and probe-axis adapters it would use on the real robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsIntegrator,
+    DifferentialInverseKinematicsParameters,
+    InverseKinematics,
+)
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import JointActuatorIndex, ModelInstanceIndex, PdControllerGains
+from pydrake.solvers import Solve
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+
+from usdrake.models.arm import ARM_FILE, PROBE_LENGTH, PROBE_MASS, TOOL_FILE
+from usdrake.phantoms import add_phantom
+from usdrake.systems import FramePose, ProbeContactForce, WeldWrench
+
+HOME_Q = (3.14159, -1.9, 1.9, -1.57, -1.57, 0.0)
+"""Elbow-up, wrist-down start guess [rad] for the UR-type arm."""
+
+
+@dataclass
+class Arm3dConfig:
+    """Plant options. ``time_step`` [s]: MultibodyPlant step (1 or 2 ms).
+    ``kp`` [N m/rad], ``kd`` [N m s/rad]: joint PD gains of the position servo (stiff, as a
+    position-controlled cobot). ``X_WB``: robot base pose. ``diffik_time_step`` [s]."""
+
+    time_step: float = 0.001
+    contact_approximation: str = "lagged"
+    kp: tuple[float, ...] = (12000.0, 12000.0, 6000.0, 1500.0, 1500.0, 800.0)
+    kd: tuple[float, ...] = (400.0, 400.0, 200.0, 40.0, 40.0, 20.0)
+    X_WB: RigidTransform = field(default_factory=RigidTransform)
+    diffik_time_step: float = 0.002
+    joint_velocity_limit: float = 2.0
+
+    def validate(self) -> Arm3dConfig:
+        if not 1e-4 <= self.time_step <= 0.01:
+            raise ValueError(f"time_step = {self.time_step!r} must lie in [1e-4, 0.01] s")
+        if self.contact_approximation not in ("lagged", "similar"):
+            raise ValueError(
+                f"contact_approximation = {self.contact_approximation!r}: use lagged or "
+                "similar (SAP is noisier in force, TAMSI is gone in Drake 1.58)"
+            )
+        if len(self.kp) != 6 or len(self.kd) != 6 or min(self.kp) <= 0 or min(self.kd) < 0:
+            raise ValueError(f"kp = {self.kp!r}, kd = {self.kd!r}: six gains, kp > 0, kd >= 0")
+        return self
+
+
+@dataclass
+class Arm3dPorts:
+    X_WP_d: InputPort
+    X_WP: OutputPort
+    F_S_S: OutputPort
+    R_WS: OutputPort
+    f_c_true: OutputPort
+    q: OutputPort
+    plant: MultibodyPlant
+    scene_graph: object
+    arm: ModelInstanceIndex
+    diffik: DifferentialInverseKinematicsIntegrator
+    controller_plant: MultibodyPlant
+
+
+def add_robot(plant: MultibodyPlant, X_WB: RigidTransform) -> tuple[ModelInstanceIndex, ...]:
+    """Parse the arm and the probe tool into ``plant``, weld base and flange; returns
+    (arm, tool) model instances."""
+    parser = Parser(plant)
+    (arm,) = parser.AddModels(str(ARM_FILE))
+    (tool,) = parser.AddModels(str(TOOL_FILE))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm), X_WB)
+    plant.WeldFrames(plant.GetFrameByName("flange", arm), plant.GetFrameByName("ft_body", tool))
+    return arm, tool
+
+
+def controller_plant(X_WB: RigidTransform) -> MultibodyPlant:
+    """The robot model the controller knows (arm + tool, no phantom): for gravity
+    compensation and differential IK."""
+    plant = MultibodyPlant(0.0)
+    add_robot(plant, X_WB)
+    plant.Finalize()
+    return plant
+
+
+def solve_ik(
+    plant: MultibodyPlant, X_WP: RigidTransform, q_guess=HOME_Q, tol: float = 1e-4
+) -> np.ndarray:
+    """Joint positions putting the probe face frame at ``X_WP`` (position within ``tol``
+    [m], orientation within ``tol`` [rad]); raises ValueError if unreachable."""
+    ik = InverseKinematics(plant)
+    tip = plant.GetFrameByName("probe_tip")
+    p = X_WP.translation()
+    ik.AddPositionConstraint(tip, [0, 0, 0], plant.world_frame(), p - tol, p + tol)
+    ik.AddOrientationConstraint(tip, RotationMatrix(), plant.world_frame(), X_WP.rotation(), tol)
+    q = ik.q()
+    prog = ik.get_mutable_prog()
+    prog.AddQuadraticErrorCost(np.eye(len(q)), np.asarray(q_guess), q)
+    prog.SetInitialGuess(q, np.asarray(q_guess))
+    result = Solve(prog)
+    if not result.is_success():
+        raise ValueError(
+            f"probe pose {p.round(4).tolist()} is not reachable by the arm "
+            f"({result.get_solver_id().name()}: {result.get_solution_result()})"
+        )
+    return result.GetSolution(q)
+
+
+def add_arm3d_plant(
+    builder: DiagramBuilder,
+    phantom: str,
+    X_WPh: RigidTransform,
+    q0: np.ndarray,
+    config: Arm3dConfig | None = None,
+) -> Arm3dPorts:
+    """Add plant, scene graph, phantom, joint servo, gravity feed-forward and DiffIK."""
+    cfg = (config or Arm3dConfig()).validate()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=cfg.time_step,
+            discrete_contact_approximation=cfg.contact_approximation,
+            contact_model="hydroelastic_with_fallback",
+        ),
+        builder,
+    )
+    plant.set_name("plant")
+    arm, tool = add_robot(plant, cfg.X_WB)
+    add_phantom(plant, phantom, X_WPh)
+    for i in range(plant.num_actuators()):
+        plant.get_joint_actuator(JointActuatorIndex(i)).set_controller_gains(
+            PdControllerGains(p=cfg.kp[i], d=cfg.kd[i])
+        )
+    plant.Finalize()
+    for i, joint in enumerate(plant.GetJointIndices(arm)):
+        j = plant.get_joint(joint)
+        if j.num_positions() == 1:
+            j.set_default_positions([q0[i]])
+
+    ctrl_plant = controller_plant(cfg.X_WB)  # kept alive by the systems that reference it
+    gravity = builder.AddNamedSystem(
+        "gravity_feedforward",
+        InverseDynamics(ctrl_plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
+    )
+    builder.Connect(plant.get_state_output_port(arm), gravity.get_input_port())
+    builder.Connect(gravity.get_output_port(), plant.get_actuation_input_port(arm))
+
+    params = DifferentialInverseKinematicsParameters(6, 6)
+    params.set_time_step(cfg.diffik_time_step)
+    v = cfg.joint_velocity_limit
+    params.set_joint_velocity_limits((-v * np.ones(6), v * np.ones(6)))
+    params.set_nominal_joint_position(np.asarray(q0))
+    diffik = builder.AddNamedSystem(
+        "diffik",
+        DifferentialInverseKinematicsIntegrator(
+            ctrl_plant, ctrl_plant.GetFrameByName("probe_tip"), cfg.diffik_time_step, params
+        ),
+    )
+    zeros = builder.AddNamedSystem("zero_velocity", ConstantVectorSource(np.zeros(6)))
+    desired = builder.AddNamedSystem("desired_state", Multiplexer([6, 6]))
+    builder.Connect(diffik.GetOutputPort("joint_positions"), desired.get_input_port(0))
+    builder.Connect(zeros.get_output_port(), desired.get_input_port(1))
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(arm))
+
+    probe = plant.GetBodyByName("probe", tool)
+    tip = plant.GetFrameByName("probe_tip", tool)
+    tip_pose = builder.AddNamedSystem(
+        "probe_face_pose", FramePose(int(probe.index()), tip.GetFixedPoseInBodyFrame())
+    )
+    sensor_pose = builder.AddNamedSystem("sensor_pose", FramePose(int(probe.index())))
+    for sys in (tip_pose, sensor_pose):
+        builder.Connect(plant.get_body_poses_output_port(), sys.get_input_port())
+    weld = plant.GetJointByName("ft_sensor", tool)
+    wrench = builder.AddNamedSystem("ft_load", WeldWrench(int(weld.index())))
+    builder.Connect(plant.get_reaction_forces_output_port(), wrench.get_input_port())
+    face = plant.GetCollisionGeometriesForBody(probe)[0]
+    truth = builder.AddNamedSystem(
+        "true_contact_force", ProbeContactForce(face, project_on_pose=True)
+    )
+    builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
+    builder.Connect(tip_pose.GetOutputPort("X_WF"), truth.GetInputPort("X_WP"))
+    return Arm3dPorts(
+        X_WP_d=diffik.GetInputPort("X_AE_desired"),
+        X_WP=tip_pose.GetOutputPort("X_WF"),
+        F_S_S=wrench.get_output_port(),
+        R_WS=sensor_pose.GetOutputPort("R_WF"),
+        f_c_true=truth.GetOutputPort("f_c"),
+        q=diffik.GetOutputPort("joint_positions"),
+        plant=plant,
+        scene_graph=scene_graph,
+        arm=arm,
+        diffik=diffik,
+        controller_plant=ctrl_plant,
+    )
+
+
+def probe_tool_gravity() -> tuple[float, tuple[float, float, float]]:
+    """Weight [N] and centre of mass in {S} [m] of the tool below the sensor (the probe)."""
+    return PROBE_MASS * 9.81, (0.0, 0.0, PROBE_LENGTH / 2)

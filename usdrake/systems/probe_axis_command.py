@@ -1,0 +1,45 @@
+"""ProbeAxisCommand: the 1-D force controller's x_d as a probe pose command for the arm."""
+
+from __future__ import annotations
+
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform_
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+
+@TemplateSystem.define("ProbeAxisCommand_")
+def ProbeAxisCommand_(T):
+    class Impl(LeafSystem_[T]):
+        """X_WP_d = X_WN Tz(x_d): the probe face frame P placed x_d [m] along the outward
+        normal +Nz of the nominal skin frame N (the scan path's current point, Nz out of the
+        body, as :meth:`usdrake.phantoms.Phantom.surface_frame`). This is how the 1-D
+        controller (x positive away from the body, paper section 2.3: force along the probe
+        axis, position control across it) drives the 3-D arm.
+
+        Inputs ``x_d`` [m], ``X_WN`` (abstract RigidTransform). Output ``X_WP_d``.
+        """
+
+        def _construct(self, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter)
+            self.x_d_port = self.DeclareVectorInputPort("x_d", 1)
+            self.nominal_port = self.DeclareAbstractInputPort(
+                "X_WN", AbstractValue.Make(RigidTransform_[T]())
+            )
+            self.DeclareAbstractOutputPort(
+                "X_WP_d", lambda: AbstractValue.Make(RigidTransform_[T]()), self._calc
+            )
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, converter=converter)
+
+        def _calc(self, context, output) -> None:
+            X_WN = self.nominal_port.Eval(context)
+            x_d = self.x_d_port.EvalBasicVector(context).GetAtIndex(0)
+            n = X_WN.rotation().col(2)
+            output.set_value(RigidTransform_[T](X_WN.rotation(), X_WN.translation() + n * x_d))
+
+    return Impl
+
+
+ProbeAxisCommand = ProbeAxisCommand_[None]
