@@ -219,10 +219,16 @@ class ScanResult:
         Path(path).write_text(json.dumps(data, indent=2))
 
 
-def build_scan_diagram(sc: ScanScenario, meshcat=None):
-    """The closed loop: arm plant + F/T chain + probe-axis adapters + force controller."""
+Waypoints = tuple[list[float], list[RigidTransform]]
+"""(times [s], nominal skin frames X_WN) of a scan, as :func:`path_waypoints` returns."""
+
+
+def build_scan_diagram(sc: ScanScenario, meshcat=None, waypoints: Waypoints | None = None):
+    """The closed loop: arm plant + F/T chain + probe-axis adapters + force controller.
+    ``waypoints`` replaces the geometric path of :func:`path_waypoints` (e.g. a path planned
+    on a point cloud); the scan window of ``sc`` still defines the metrics."""
     sc.validate()
-    times, poses = path_waypoints(sc)
+    times, poses = path_waypoints(sc) if waypoints is None else waypoints
     X_start = poses[0] @ RigidTransform([0.0, 0.0, sc.controller.x0])
     q0 = solve_ik(controller_plant(RigidTransform()), X_start)
     builder = DiagramBuilder()
@@ -312,10 +318,15 @@ def scan_metrics(sc: ScanScenario, t: np.ndarray, f: np.ndarray) -> dict:
 
 
 def run_scan(
-    sc: ScanScenario, progress: bool = False, meshcat=None, duration: float | None = None
+    sc: ScanScenario,
+    progress: bool = False,
+    meshcat=None,
+    duration: float | None = None,
+    waypoints: Waypoints | None = None,
 ) -> ScanResult:
-    """Simulate the scan (optionally recording to ``meshcat``); metrics on the true force."""
-    diagram, plant, logger, visualizer, q0 = build_scan_diagram(sc, meshcat)
+    """Simulate the scan (optionally recording to ``meshcat``); metrics on the true force.
+    ``waypoints``: see :func:`build_scan_diagram`."""
+    diagram, plant, logger, visualizer, q0 = build_scan_diagram(sc, meshcat, waypoints)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     plant.diffik.SetPositions(plant.diffik.GetMyMutableContextFromRoot(context), q0)
