@@ -6,20 +6,14 @@ import argparse
 import json
 from pathlib import Path
 
+from usdrake.commands import add_scenario_arguments
 from usdrake.scenario import load_scenario
 
 HELP = "Reproduce the paper's simulation study (Table 2, Fig. 11-13) and write a report."
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", help="base scenario YAML (default: paper Table 1)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override a base scenario field (repeatable), e.g. duration=2",
-    )
+    add_scenario_arguments(p, "base scenario YAML (default: paper Table 1)")
     p.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--progress", action="store_true", help="show progress bars")

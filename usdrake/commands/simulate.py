@@ -4,20 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from usdrake.commands import add_scenario_arguments
 from usdrake.scenario import load_scenario
 
 HELP = "Run one 1-D scenario (YAML) and print its force-tracking metrics."
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", help="scenario YAML (defaults: paper Table 1)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override a scenario field (repeatable)",
-    )
+    add_scenario_arguments(p)
     p.add_argument("--json", help="write metrics and the scenario as run to this file")
     p.add_argument("--csv", help="write the logged signals to this file")
     p.add_argument("--plot", help="write a figure of force, position and estimates")

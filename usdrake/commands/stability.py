@@ -8,6 +8,7 @@ import json
 import warnings
 from pathlib import Path
 
+from usdrake.commands import add_scenario_arguments
 from usdrake.scenario import Scenario, load_scenario
 
 HELP = "Print the k_i stability bound table (eq. 36-40 vs Drake linearization, sampled, servo)."
@@ -21,14 +22,7 @@ LABELS = {
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", help="scenario YAML (defaults: paper Table 1)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override a scenario field (repeatable)",
-    )
+    add_scenario_arguments(p)
     p.add_argument(
         "--k-e-range",
         nargs=3,
