@@ -721,6 +721,13 @@ def k_i_bound_for(scenario: Scenario, k_e: float | None = None, rtol: float = 1e
     return numerical_bound(p, rtol=rtol, method="brent").k_i
 
 
+def guard_k_e(scenario: Scenario) -> float:
+    """The skin stiffness the k_i guard uses: max(k_e_hat0, k_e). The bound falls as the skin
+    stiffens, so the stiffer of the controller's prior and (in simulation) the true skin is
+    the safe choice; a k_e_hat0 below the truth alone would make the bound optimistic."""
+    return max(scenario.k_e_hat0, scenario.k_e)
+
+
 def check_k_i(
     scenario: Scenario, allow_unstable: bool = False, k_e: float | None = None
 ) -> float | None:

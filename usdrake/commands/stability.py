@@ -136,7 +136,8 @@ def run(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        bound = st.check_k_i(scenario, allow_unstable=True)
+        k_e_guard = st.guard_k_e(scenario)
+        bound = st.check_k_i(scenario, allow_unstable=True, k_e=k_e_guard)
     loop = ("continuous" if scenario.continuous else f"T = {1e3 * T:g} ms") + (
         " + servo" if scenario.servo != "ideal" else ", ideal servo"
     )
@@ -145,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         status = "EXCEEDS the bound" if caught else "OK"
         print(
-            f"guard (scenario's own loop: {loop}; k_e_hat0 = {scenario.k_e_hat0:g} N/m): "
+            f"guard (scenario's own loop: {loop}; k_e = max(k_e_hat0, k_e) = {k_e_guard:g} N/m): "
             f"k_i = {scenario.k_i:g} vs k_i* = {bound:.6g} 1/s -> {status}"
         )
 
