@@ -10,6 +10,7 @@ import argparse
 import importlib
 import importlib.util
 import sys
+from pathlib import Path
 
 COMMANDS = ("simulate", "paper", "stability", "identify", "scan")
 
@@ -37,6 +38,10 @@ def main(argv: list[str] | None = None) -> int:
     from usdrake.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)
+    for name in ("json", "csv", "plot"):  # output files: create their folders
+        value = getattr(args, name, None)
+        if isinstance(value, str) and value:
+            Path(value).parent.mkdir(parents=True, exist_ok=True)
     try:
         return int(args._run(args) or 0)
     except (ScenarioError, FileNotFoundError) as err:
