@@ -27,8 +27,14 @@ def RlsEstimator_(T):
         r [N^2] the force noise variance, q_f [N^2/s] the drift rate of f_0 (surface motion:
         q_f ~ (k_e v_surface)^2), q_k [(N/m)^2/s] that of k_e (small: tissue stiffness changes
         slowly). P stays bounded (no wind-up) because q is added, not P divided. Update only in
-        contact (f_c > contact_threshold). Then k_e_hat = theta[1] (projected onto
-        [k_e_hat_min, k_e_hat_max]) and
+        contact (f_c > contact_threshold), and k_e only once f_c > k_force_threshold [N]. In
+        the first millimetre of contact the data hardly separate k_e from f_0; a jump of
+        k_e_hat there moves x_r_hat = x_e_hat - f_d / k_e_hat (eq. 33) by f_d / k_e_hat, and
+        eq. 34 passes x_r_hat straight to x_d: the probe bounces off the skin. Measured (AAC,
+        sine surface, 10 s): threshold 0.5 N (default, = contact_threshold) 4.1 N overshoot,
+        final k_e_hat 1034 N/m; 2 N: 0.04 N overshoot, but k_e_hat ends at 766 N/m and on the
+        flat surface at 1846 instead of 1972 N/m (true 2000). Then
+        k_e_hat = theta[1] (projected onto [k_e_hat_min, k_e_hat_max]) and
         x_e_hat = x_ref + f_0 / k_e_hat. Out of contact nothing is learnt about k_e; the only
         information is "at most f_c at x", i.e. x_e <= x + f_c / k_e, so x_e_hat is projected to
         min(x_e_hat, x + f_c / k_e_hat).
@@ -48,6 +54,7 @@ def RlsEstimator_(T):
             p0_f: float = 1.0e2,
             p0_k: float = 1.0e6,
             contact_threshold: float = 0.5,
+            k_force_threshold: float = 0.5,
             k_e_hat_min: float = 100.0,
             k_e_hat_max: float = 1.0e6,
             time_step: float = 0.002,
@@ -78,6 +85,7 @@ def RlsEstimator_(T):
                 p0_f=p0_f,
                 p0_k=p0_k,
                 contact_threshold=contact_threshold,
+                k_force_threshold=k_force_threshold,
                 k_e_hat_min=k_e_hat_min,
                 k_e_hat_max=k_e_hat_max,
                 time_step=time_step,
@@ -85,6 +93,7 @@ def RlsEstimator_(T):
             self.x_ref, self.r = float(x_e_hat0), float(noise_var)
             self.q = np.diag([q_f * time_step, q_k * time_step])
             self.contact_threshold = float(contact_threshold)
+            self.k_force_threshold = float(k_force_threshold)
             self.k_min, self.k_max = float(k_e_hat_min), float(k_e_hat_max)
             self.f_c_port = self.DeclareVectorInputPort("f_c", 1)
             self.x_port = self.DeclareVectorInputPort("x", 1)
@@ -118,8 +127,11 @@ def RlsEstimator_(T):
             p = np.array([[s[2], s[3]], [s[3], s[4]]])
             if f_c > self.contact_threshold:
                 phi = np.array([1.0 + 0.0 * x, -(x - self.x_ref)])
-                p_phi = p @ phi
-                gain = p_phi / (self.r + phi @ p_phi)
+                # Below k_force_threshold the penetration is too small to tell k_e from f_0:
+                # only f_0 (the surface position) is updated, k_e_hat is held.
+                phi_u = phi if f_c > self.k_force_threshold else np.array([phi[0], 0.0 * x])
+                p_phi = p @ phi_u
+                gain = p_phi / (self.r + phi_u @ p_phi)
                 theta = theta + gain * (f_c - phi @ theta)
                 p = p - np.outer(gain, p_phi) + self.q
                 theta[1] = clamp(theta[1], self.k_min, self.k_max)
