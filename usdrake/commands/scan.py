@@ -17,6 +17,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat replay")
     p.add_argument("--json", help="write metrics and the scenario to this file")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.add_argument(
+        "--path-from-camera",
+        action="store_true",
+        help="plan the path on a simulated RGB-D capture (open3d normals) instead of the "
+        "phantom's geometric normals; prints the perceived-vs-truth path error",
+    )
+    p.add_argument(
+        "--compare-truth",
+        action="store_true",
+        help="with --path-from-camera: also run the ground-truth path and print both metrics",
+    )
 
 
 def format_scan_metrics(metrics: dict, f_d: float) -> str:
@@ -55,8 +66,32 @@ def run(args: argparse.Namespace) -> int:
         from pydrake.geometry import Meshcat, MeshcatParams
 
         meshcat = Meshcat(MeshcatParams(host="localhost", port=None, show_stats_plot=False))
-    result = run_scan(sc, progress=args.progress, meshcat=meshcat, duration=args.duration)
+    waypoints, path_error = None, None
+    if args.path_from_camera:
+        from usdrake.commands.plan_path import format_path_error
+        from usdrake.perception.path import path_errors, plan_from_camera
+        from usdrake.scan import path_waypoints
+
+        plan = plan_from_camera(sc)
+        waypoints = plan.waypoints
+        print(
+            f"path from the simulated camera: {len(plan.capture.points)} points in "
+            f"{len(plan.capture.views)} views, {len(plan.cloud.points)} after filtering"
+        )
+        path_error = path_errors(waypoints, path_waypoints(sc))
+        print(format_path_error(path_error))
+    result = run_scan(
+        sc, progress=args.progress, meshcat=meshcat, duration=args.duration, waypoints=waypoints
+    )
+    if path_error is not None:
+        result.metrics["path_error_vs_truth"] = path_error
     c = sc.controller
+    if args.path_from_camera and args.compare_truth:
+        truth = run_scan(sc, duration=args.duration)
+        result.metrics["truth_path_metrics"] = truth.metrics
+        print("ground-truth path:")
+        print(format_scan_metrics(truth.metrics, c.f_d))
+        print("perceived path:")
     print(
         f"{c.controller.upper()} scan on the {sc.phantom} phantom: f_d = {c.f_d:g} N, "
         f"{sc.path_length * 1e3:.0f} mm at {sc.scan_speed * 1e3:g} mm/s, plant step "
@@ -64,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         f"wall {result.wall_time:.1f} s"
     )
     print(format_scan_metrics(result.metrics, c.f_d))
-    tag = f"{sc.phantom}_{c.controller}"
+    tag = f"{sc.phantom}_{c.controller}" + ("_camera" if args.path_from_camera else "")
     written = [plot_scan(result, out / f"scan_{tag}.png")]
     if result.html is not None:
         html = out / f"scan_{tag}.html"
