@@ -12,7 +12,17 @@ import importlib.util
 import sys
 from pathlib import Path
 
-COMMANDS = ("simulate", "paper", "stability", "identify", "scan")
+COMMANDS = (
+    "simulate",
+    "paper",
+    "stability",
+    "identify",
+    "scan",
+    "plan-path",
+    "driver",
+    "replay",
+    "faults",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    LogVectorOutput,
+    Multiplexer,
+    VectorLogSink,
+)
 
 from usdrake.controller import ControllerPorts, add_force_controller
 from usdrake.plants.sim1d import PlantPorts, add_sim1d_plant
@@ -22,24 +28,44 @@ class Handles:
     logger: VectorLogSink
     plant: PlantPorts
     controller: ControllerPorts
+    safety: LeafSystem | None = None
+    """The SafetySupervisor (None when the scenario is unsupervised)."""
+    safety_logger: VectorLogSink | None = None
+    """Log of the supervisor's ``status`` output (see safety_supervisor.STATUS)."""
 
 
 SensorChain = Callable[[DiagramBuilder, Scenario, OutputPort], OutputPort]
 """Adds systems between the plant's true contact force and the controller (e.g. F/T sensor +
 gravity compensator); takes the true ``f_c`` port and returns the port the controller reads."""
 
+CommandChain = Callable[[DiagramBuilder, Scenario, OutputPort], OutputPort]
+"""Adds systems between the controller's ``x_d`` and the supervisor/plant (fault injection of
+the command path in tests); takes the controller's ``x_d`` port and returns the new one."""
+
 
 def build_diagram(
     scenario: Scenario,
     log_period: float | None = None,
     sensor_chain: SensorChain | None = None,
+    *,
+    command_chain: CommandChain | None = None,
+    lcm: Any = None,
+    lcm_pump: bool | None = None,
 ) -> Handles:
     """The closed loop of the paper's Fig. 10 for ``scenario`` (validated first). The logger's
     ``f_c`` column is the plant's true contact force (``f_c_true``), whatever the controller
-    measures."""
+    measures (on hardware, ``plant: lcm``, the measured one; ``x_e`` is then NaN).
+
+    With ``scenario.supervised`` (``safety: true``, or ``plant: lcm``) a SafetySupervisor sits
+    between controller and plant on both paths (command and F/T reading). ``lcm`` and
+    ``lcm_pump`` are passed to :func:`usdrake.plants.lcm_hardware.add_lcm_hardware_plant`."""
     scenario.validate()
     builder = DiagramBuilder()
-    if scenario.contact == "hydroelastic":
+    if scenario.plant == "lcm":
+        from usdrake.plants.lcm_hardware import add_lcm_hardware_plant
+
+        plant = add_lcm_hardware_plant(builder, scenario, lcm=lcm, pump=lcm_pump)
+    elif scenario.contact == "hydroelastic":
         from usdrake.plants.hydro1d import add_hydro1d_plant
 
         plant = add_hydro1d_plant(builder, scenario)
@@ -55,16 +81,49 @@ def build_diagram(
             )
         )
     measured = plant.f_c if sensor_chain is None else sensor_chain(builder, scenario, plant.f_c)
+    command = ctrl.x_d if command_chain is None else command_chain(builder, scenario, ctrl.x_d)
+    safety = safety_logger = None
+    position = plant.x
+    if scenario.supervised:
+        from usdrake.systems.safety_supervisor import STATUS, SafetySupervisor
+
+        safety = builder.AddNamedSystem(
+            "safety_supervisor",
+            SafetySupervisor(scenario.safety_limits(), scenario.time_step, scenario.x0),
+        )
+        builder.Connect(command, safety.GetInputPort("x_d_cmd"))
+        builder.Connect(measured, safety.GetInputPort("f_c"))
+        builder.Connect(plant.x, safety.GetInputPort("x"))
+        for name in ("ft_seq", "ft_time"):
+            port = getattr(plant, name, None)
+            if port is not None:
+                builder.Connect(port, safety.GetInputPort(name))
+        if getattr(plant, "mode", None) is not None:
+            builder.Connect(safety.GetOutputPort("mode"), plant.mode)
+        if getattr(plant, "safety_status", None) is not None:
+            builder.Connect(safety.GetOutputPort("status"), plant.safety_status)
+        measured, command = safety.GetOutputPort("f_c"), safety.GetOutputPort("x_d")
+        position = safety.GetOutputPort("x")
+        safety_logger = LogVectorOutput(
+            safety.GetOutputPort("status"), builder, log_period or scenario.time_step
+        )
+        safety_logger.set_name("safety_logger")
+        assert len(STATUS) == safety.GetOutputPort("status").size()
     for port in ctrl.f_c:
         builder.Connect(measured, port)
-    builder.Connect(plant.x, ctrl.x)
-    builder.Connect(ctrl.x_d, plant.x_d)
+    builder.Connect(position, ctrl.x)
+    builder.Connect(command, plant.x_d)
     mux = builder.AddNamedSystem("log_mux", Multiplexer([1, 1, 1, 1, 1, 2]))
     f_c_log = plant.f_c_true if plant.f_c_true is not None else plant.f_c
-    for i, port in enumerate((f_c_log, plant.x, ctrl.x_d, ctrl.x_r_hat, plant.x_e, ctrl.estimates)):
+    x_e = plant.x_e
+    if x_e is None:  # hardware: no ground truth of the surface
+        x_e = builder.AddNamedSystem("x_e_unknown", ConstantVectorSource([float("nan")]))
+        x_e = x_e.get_output_port()
+    # the logged x_d is what the plant is commanded (after the supervisor, when present)
+    for i, port in enumerate((f_c_log, plant.x, command, ctrl.x_r_hat, x_e, ctrl.estimates)):
         builder.Connect(port, mux.get_input_port(i))
     logger = LogVectorOutput(mux.get_output_port(), builder, log_period or scenario.time_step)
     logger.set_name("logger")
     diagram = builder.Build()
     diagram.set_name(f"usdrake_1d_{scenario.controller}")
-    return Handles(diagram, logger, plant, ctrl)
+    return Handles(diagram, logger, plant, ctrl, safety, safety_logger)

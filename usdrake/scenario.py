@@ -25,6 +25,7 @@ SURFACES = ("flat", "slope", "sine")
 SERVOS = ("ideal", "second_order")
 ESTIMATORS = ("paper", "rls")
 CONTACTS = ("spring", "hydroelastic")
+PLANTS = ("sim", "lcm")
 
 # No ``from __future__ import annotations`` here: pydrake's yaml_load_typed reads the field
 # types at run time and needs real types, not strings.
@@ -148,6 +149,49 @@ class Scenario:
     hydro_dissipation: float = 0.5
     """Hunt-Crossley dissipation of the contact [s/m]."""
 
+    # --- plant swap and hardware (issue 7) ---
+    plant: str = "sim"
+    """``sim``: the simulated plant chosen by ``contact``; ``lcm``: the hardware plant
+    (``usdrake.plants.lcm_hardware``), i.e. whatever driver answers on the LCM channels of
+    ``usdrake.hardware`` (a robot, or ``usdrake driver``). The controller is unchanged."""
+    lcm_url: str = "memq://"
+    """LCM URL of the hardware plant; ``memq://`` (in-process) by default. Set your robot
+    network's URL explicitly; multicast is never a default."""
+
+    # --- safety supervisor (usdrake.systems.safety_supervisor; always on with plant: lcm) ---
+    safety: bool = False
+    """Insert the SafetySupervisor between controller and a ``sim`` plant too."""
+    safety_force_limit: float = 25.0
+    """Hard contact-force limit [N]; the supervisor stops and retracts before reaching it."""
+    safety_force_margin: float = 0.5
+    """The force trip is this far below the hard limit [N]."""
+    safety_lookahead_ticks: float = 5.0
+    """The force is extrapolated this many ticks ahead with its rate (reaction latency)."""
+    safety_ft_range: float = 200.0
+    """|F/T reading| above this is out of range and rejected [N]."""
+    safety_ft_jump_max: float = 3.0
+    """Largest plausible force step between consecutive samples [N] (bias jumps trip)."""
+    safety_ft_timeout_ticks: int = 3
+    """Trip (hold and retract) after more than this many ticks without a fresh valid sample."""
+    safety_ft_max_age_ticks: int = 5
+    """Samples older than this many ticks (now - sample time) are rejected as stale."""
+    safety_v_max: float = 0.1
+    """Commanded velocity clamp [m/s]."""
+    safety_x_min: float = -0.05
+    """Displacement clamp: lowest commanded probe position [m]."""
+    safety_x_max: float = 0.2
+    """Displacement clamp: highest commanded probe position [m]."""
+    safety_cmd_jump_max: float = 0.005
+    """Command guard: a command this far from the last safe command trips [m]."""
+    safety_start_offset_max: float = 0.002
+    """Start guard: largest |x_d - x| of the first command [m]."""
+    safety_start_force_max: float = 5.0
+    """Start guard: largest |f_c| when arming [N]."""
+    safety_retract_speed: float = 0.05
+    """Retract velocity after a trip [m/s] (away from the body)."""
+    safety_retract_distance: float = 0.03
+    """Retract distance after a trip [m]."""
+
     # --- run ---
     x0: float = 0.002
     """Initial probe position [m] (2 mm above the surface)."""
@@ -163,6 +207,12 @@ class Scenario:
         _choice("surface", self.surface, SURFACES)
         _choice("servo", self.servo, SERVOS)
         _choice("contact", self.contact, CONTACTS)
+        _choice("plant", self.plant, PLANTS)
+        if not isinstance(self.lcm_url, str) or "://" not in self.lcm_url:
+            raise ScenarioError(f"lcm_url = {self.lcm_url!r} must be an LCM URL like memq://")
+        if self.plant == "lcm" and self.continuous:
+            raise ScenarioError("plant = 'lcm' needs the sampled controller (continuous: false)")
+        self._validate_safety()
         _range("m", self.m, 1e-6, None, "the admittance mass must be positive")
         _range("b", self.b, 1e-9, None, "the admittance damping must be positive")
         _range("k", self.k, 0.0, None, "a negative admittance stiffness is unstable")
@@ -205,6 +255,58 @@ class Scenario:
             _range(name, getattr(self, name), -10.0, 10.0, "a position/velocity in m, m/s")
         self._check_k_i_bound()
         return self
+
+    def _validate_safety(self) -> None:
+        _range("safety_force_limit", self.safety_force_limit, 1e-3, 500.0, "a force in N")
+        _range(
+            "safety_force_margin",
+            self.safety_force_margin,
+            0.0,
+            self.safety_force_limit * 0.999,
+            "below the limit",
+        )
+        _range("safety_lookahead_ticks", self.safety_lookahead_ticks, 0.0, 100.0, "ticks")
+        _range("safety_ft_range", self.safety_ft_range, 1e-3, 1e4, "a force in N")
+        _range("safety_ft_jump_max", self.safety_ft_jump_max, 1e-6, 1e3, "a force step in N")
+        for name in ("safety_ft_timeout_ticks", "safety_ft_max_age_ticks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1000:
+                raise ScenarioError(f"{name} = {value!r} must be an integer in [1, 1000]")
+        _range("safety_v_max", self.safety_v_max, 1e-6, 10.0, "a velocity in m/s")
+        _range("safety_x_min", self.safety_x_min, -10.0, 10.0, "a position in m")
+        _range("safety_x_max", self.safety_x_max, self.safety_x_min + 1e-6, 10.0, "above x_min")
+        _range("safety_cmd_jump_max", self.safety_cmd_jump_max, 1e-6, 1.0, "a distance in m")
+        _range("safety_start_offset_max", self.safety_start_offset_max, 0.0, 1.0, "in m")
+        _range("safety_start_force_max", self.safety_start_force_max, 0.0, 500.0, "in N")
+        _range("safety_retract_speed", self.safety_retract_speed, 1e-6, 1.0, "in m/s")
+        _range("safety_retract_distance", self.safety_retract_distance, 1e-6, 1.0, "in m")
+
+    @property
+    def supervised(self) -> bool:
+        """Whether build_diagram inserts the SafetySupervisor (always on hardware)."""
+        return self.safety or self.plant == "lcm"
+
+    def safety_limits(self):
+        """The scenario's :class:`usdrake.systems.safety_supervisor.SafetyLimits`."""
+        from usdrake.systems.safety_supervisor import SafetyLimits
+
+        return SafetyLimits(
+            force_limit=self.safety_force_limit,
+            force_margin=self.safety_force_margin,
+            lookahead_ticks=self.safety_lookahead_ticks,
+            ft_range=self.safety_ft_range,
+            ft_jump_max=self.safety_ft_jump_max,
+            ft_timeout_ticks=self.safety_ft_timeout_ticks,
+            ft_max_age_ticks=self.safety_ft_max_age_ticks,
+            v_max=self.safety_v_max,
+            x_min=self.safety_x_min,
+            x_max=self.safety_x_max,
+            cmd_jump_max=self.safety_cmd_jump_max,
+            start_offset_max=self.safety_start_offset_max,
+            start_force_max=self.safety_start_force_max,
+            retract_speed=self.safety_retract_speed,
+            retract_distance=self.safety_retract_distance,
+        )
 
     def _check_k_i_bound(self) -> None:
         """The k_i guard (eq. 39, verified and tightened by linearization, issue 3). The bound

@@ -50,3 +50,11 @@ __all__ = [
     "WeldWrench",
     "WeldWrench_",
 ]
+
+from usdrake.systems.safety_supervisor import (  # noqa: E402
+    SafetyLimits,
+    SafetySupervisor,
+    SafetySupervisor_,
+)
+
+__all__ += ["SafetyLimits", "SafetySupervisor", "SafetySupervisor_"]

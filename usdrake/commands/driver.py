@@ -1,0 +1,105 @@
+"""``usdrake driver``: the simulated robot driver behind the LCM channels."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from usdrake.scenario import load_scenario
+
+HELP = (
+    "Run the 1-D sim plant as an LCM robot driver (USDRAKE_* channels); with "
+    "--with-controller, also the LCM-backed controller in the same process over memq://."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", nargs="?", help="scenario YAML (plant parameters, lcm_url)")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field"
+    )
+    p.add_argument("--duration", type=float, help="seconds to run (default: scenario duration)")
+    p.add_argument(
+        "--with-controller",
+        action="store_true",
+        help="run controller + driver end to end in one process over memq:// and print metrics",
+    )
+    p.add_argument("--fault", help="inject a fault case of `usdrake faults` (its name)")
+    p.add_argument("--record", metavar="LOG", help="record all channels to an LCM log file")
+    p.add_argument(
+        "--realtime", action="store_true", help="pace the loop to the wall clock (500 Hz)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from usdrake.hardware.faults import FAULT_CASES, Faults
+
+    scenario = load_scenario(args.scenario, args.set)
+    duration = scenario.duration if args.duration is None else args.duration
+    faults = Faults()
+    if args.fault:
+        matches = [c for c in FAULT_CASES if c.name == args.fault or c.faults.kind == args.fault]
+        if not matches:
+            names = ", ".join(c.name for c in FAULT_CASES)
+            print(f"usdrake driver: unknown fault {args.fault!r}; one of: {names}")
+            return 2
+        faults = matches[0].faults
+    if args.with_controller:
+        from usdrake.commands.simulate import format_metrics
+        from usdrake.hardware.cosim import run_cosim
+
+        result = run_cosim(
+            scenario, faults, duration=duration, record=args.record, paced=args.realtime
+        )
+        m = result.metrics
+        m.setdefault("final_k_e_hat", float(result.signals["k_e_hat"][-1]))
+        m.setdefault("final_x_e_hat", float(result.signals["x_e_hat"][-1]))
+        m.setdefault("final_x_e", float(result.truth["x_e"][-1]))
+        print(
+            f"controller (plant: lcm) + sim driver over memq://, {duration:g} s, "
+            f"fault {faults.kind}, wall {result.wall_time:.3f} s"
+        )
+        print(format_metrics(m))
+        s = m["safety"]
+        print(
+            f"safety: first trip {','.join(s['first_trips']) or '-'}, latched "
+            f"{','.join(s['trips']) or '-'}, trip time {s['trip_time']}, armed {s['armed']}, "
+            f"rejected {s['n_rejected']}, clamped {s['n_clamped']}, "
+            f"peak true force {s['peak_true_force']:.3f} N (limit {scenario.safety_force_limit:g})"
+        )
+        if args.record:
+            print(f"recorded {args.record} (+ .scenario.yaml)")
+        return 0
+    return _run_standalone(scenario, faults, duration, args)
+
+
+def _run_standalone(scenario, faults, duration, args) -> int:
+    """The driver alone on ``scenario.lcm_url``, paced to the wall clock, pumping its bus."""
+    from pydrake.lcm import DrakeLcm
+
+    from usdrake.hardware.cosim import _sleep_until
+    from usdrake.hardware.driver import SimDriver
+    from usdrake.hardware.recording import LcmRecorder
+
+    lcm = DrakeLcm(scenario.lcm_url)
+    if scenario.lcm_url.startswith("memq://"):
+        print("note: memq:// is in-process; a controller must run in this process to answer")
+    recorder = LcmRecorder(lcm, args.record) if args.record else None
+    driver = SimDriver(scenario.replace(plant="sim"), lcm, faults)
+    period = scenario.time_step
+    n = int(round(duration / period))
+    wall0 = time.perf_counter()
+    for k in range(1, n + 1):
+        _sleep_until(wall0 + k * period)
+        if recorder:
+            recorder.now = time.perf_counter() - wall0
+        lcm.HandleSubscriptions(0)
+        driver.step_to(k * period)
+    if recorder:
+        recorder.close()
+    _, truth = driver.log()
+    print(
+        f"driver on {scenario.lcm_url}: {n} ticks in {time.perf_counter() - wall0:.3f} s, "
+        f"final x {truth['x'][-1]:.4f} m, final true force {truth['f_c_true'][-1]:.3f} N"
+    )
+    return 0

@@ -1,0 +1,139 @@
+"""LeafSystems that turn LCM messages (abstract Python values) into vectors and back.
+
+They carry Python message objects, so they are double-only (``LcmSubscriberSystem`` and
+``LcmPublisherSystem`` are double-only too); the controller and the supervisor stay
+TemplateSystems. Frames and signs: see :mod:`usdrake.hardware`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from usdrake.hardware import arm_state_t, ft_reading_t, probe_command_t, safety_status_t
+
+
+def utime(t: float) -> int:
+    """Seconds -> integer microseconds."""
+    return int(round(t * 1e6))
+
+
+class FtDecoder(LeafSystem):
+    """Input ``ft_msg`` (ft_reading_t) -> outputs ``f_c`` [N] = force[2] (pressing > 0),
+    ``seq`` (0 = nothing received) and ``sample_time`` [s]."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.DeclareAbstractInputPort("ft_msg", AbstractValue.Make(ft_reading_t()))
+        self.DeclareVectorOutputPort("f_c", 1, self._f_c)
+        self.DeclareVectorOutputPort("seq", 1, self._seq)
+        self.DeclareVectorOutputPort("sample_time", 1, self._time)
+
+    def _msg(self, context) -> ft_reading_t:
+        return self.get_input_port(0).Eval(context)
+
+    def _f_c(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._msg(context).force[2]))
+
+    def _seq(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._msg(context).seq))
+
+    def _time(self, context, output) -> None:
+        output.SetAtIndex(0, self._msg(context).sample_utime * 1e-6)
+
+
+class StateDecoder(LeafSystem):
+    """Input ``state_msg`` (arm_state_t) -> output ``x`` [m] (x_axis) and ``seq``."""
+
+    def __init__(self, x_init: float) -> None:
+        super().__init__()
+        self.x_init = float(x_init)
+        self.DeclareAbstractInputPort("state_msg", AbstractValue.Make(arm_state_t()))
+        self.DeclareVectorOutputPort("x", 1, self._x)
+        self.DeclareVectorOutputPort("seq", 1, self._seq)
+
+    def _x(self, context, output) -> None:
+        msg = self.get_input_port(0).Eval(context)
+        # Before the first message the driver's pose is unknown: report x_init, which the
+        # supervisor only uses after an F/T sample arrived (and the start guard checks it).
+        output.SetAtIndex(0, float(msg.x_axis) if msg.seq > 0 else self.x_init)
+
+    def _seq(self, context, output) -> None:
+        output.SetAtIndex(0, float(self.get_input_port(0).Eval(context).seq))
+
+
+class CommandEncoder(LeafSystem):
+    """Inputs ``x_d`` [m] and ``mode`` -> output ``command_msg`` (probe_command_t). The
+    sequence number is the tick index (stateless: seq = round(t / time_step) + 1)."""
+
+    def __init__(self, time_step: float) -> None:
+        super().__init__()
+        self.time_step = float(time_step)
+        self.DeclareVectorInputPort("x_d", 1)
+        self.DeclareVectorInputPort("mode", 1)
+        self.DeclareAbstractOutputPort(
+            "command_msg", lambda: AbstractValue.Make(probe_command_t()), self._calc
+        )
+
+    def _calc(self, context, output) -> None:
+        t = context.get_time()
+        x_d = float(self.get_input_port(0).Eval(context)[0])
+        mode = self.get_input_port(1).Eval(context)[0]
+        msg = probe_command_t()
+        msg.utime = utime(t)
+        msg.seq = int(round(t / self.time_step)) + 1
+        msg.mode = int(mode) if math.isfinite(mode) else 0
+        msg.x_d = x_d
+        msg.p_WP_d = [0.0, 0.0, x_d]
+        msg.quat_WP_d = [1.0, 0.0, 0.0, 0.0]
+        output.set_value(msg)
+
+
+class CommandDecoder(LeafSystem):
+    """Driver side: input ``command_msg`` -> outputs ``x_d`` [m], ``mode``, ``seq``."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.DeclareAbstractInputPort("command_msg", AbstractValue.Make(probe_command_t()))
+        self.DeclareVectorOutputPort("x_d", 1, self._x_d)
+        self.DeclareVectorOutputPort("mode", 1, self._mode)
+        self.DeclareVectorOutputPort("seq", 1, self._seq)
+
+    def _m(self, context) -> probe_command_t:
+        return self.get_input_port(0).Eval(context)
+
+    def _x_d(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._m(context).x_d))
+
+    def _mode(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._m(context).mode))
+
+    def _seq(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._m(context).seq))
+
+
+class SafetyStatusEncoder(LeafSystem):
+    """Input ``status`` (SafetySupervisor ``status``) -> output ``status_msg``."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        from usdrake.systems.safety_supervisor import STATUS
+
+        self.DeclareVectorInputPort("status", len(STATUS))
+        self.DeclareAbstractOutputPort(
+            "status_msg", lambda: AbstractValue.Make(safety_status_t()), self._calc
+        )
+
+    def _calc(self, context, output) -> None:
+        s = self.get_input_port(0).Eval(context)
+        msg = safety_status_t()
+        msg.utime = utime(context.get_time())
+        msg.trip_code = int(s[0])
+        msg.trip_utime = utime(s[1]) if s[1] >= 0.0 else -1
+        msg.armed = int(s[2])
+        msg.n_rejected = int(s[3])
+        msg.n_clamped = int(s[4])
+        msg.f_c_peak = float(s[5])
+        output.set_value(msg)
