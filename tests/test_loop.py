@@ -6,7 +6,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.analysis import Simulator_
 
 from usdrake.diagram import build_diagram
-from usdrake.scenario import Scenario
+from usdrake.scenario import Scenario, ScenarioError
 from usdrake.simulate import simulate
 
 
@@ -126,3 +126,16 @@ def test_scenario_switches_on_ft_sensor_and_compensation():
     weight = FTChainConfig().weight_along_probe()
     assert full.metrics["steady_band"]["mean"] == pytest.approx(s.f_d, abs=0.1)
     assert tared.metrics["steady_band"]["mean"] - s.f_d == pytest.approx(weight, abs=0.1)
+
+
+def test_rls_first_contact_bounce_and_the_stiffness_threshold():
+    """A k_e_hat jump in the first millimetre of contact moves x_r_hat (eq. 33) straight
+    into x_d (eq. 34): the probe bounces on the sine surface. Holding k_e_hat below 2 N of
+    contact force removes the bounce (measured 4.1 N -> 0.04 N overshoot, RlsEstimator)."""
+    s = Scenario(controller="aac", estimator="rls", surface="sine", duration=3.0)
+    plain = simulate(s)
+    held = simulate(s.replace(rls_k_force_threshold=2.0))
+    assert plain.metrics["peak_overshoot"] > 2.0
+    assert held.metrics["peak_overshoot"] < 0.5
+    with pytest.raises(ScenarioError, match="rls_k_force_threshold = 0.1 is outside"):
+        Scenario(rls_k_force_threshold=0.1).validate()

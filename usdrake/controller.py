@@ -50,6 +50,7 @@ def make_estimator(scenario: Scenario) -> LeafSystem:
             q_k=scenario.rls_q_k,
             p0_f=scenario.rls_p0_f,
             p0_k=scenario.rls_p0_k,
+            k_force_threshold=scenario.rls_k_force_threshold,
             time_step=scenario.time_step,
             **common,
         )

@@ -8,7 +8,6 @@ two probe-axis adapters: force is controlled along the probe axis, position acro
 """
 
 # No ``from __future__ import annotations``: yaml_load_typed needs real field types.
-import copy
 import dataclasses
 import json
 import math
@@ -17,7 +16,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -35,7 +33,7 @@ from usdrake.plants.arm3d import (
     probe_tool_gravity,
     solve_ik,
 )
-from usdrake.scenario import Scenario, ScenarioError
+from usdrake.scenario import Scenario, ScenarioError, load_yaml_dataclass
 from usdrake.systems import (
     FTSensor,
     FTSensorParams,
@@ -160,15 +158,7 @@ class ScanScenario:
 
 def load_scan_scenario(path: str | Path | None = None) -> ScanScenario:
     """Load a ScanScenario from YAML (unknown fields are an error) and validate it."""
-    scenario = ScanScenario()
-    if path is not None:
-        try:
-            scenario = yaml_load_typed(
-                schema=ScanScenario, filename=str(path), defaults=copy.deepcopy(scenario)
-            )
-        except RuntimeError as err:
-            raise ScenarioError(f"{path}: {err}") from err
-    return scenario.validate()
+    return load_yaml_dataclass(ScanScenario, path, ScanScenario()).validate()
 
 
 def path_waypoints(sc: ScanScenario) -> tuple[list[float], list[RigidTransform]]:

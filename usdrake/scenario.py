@@ -98,6 +98,9 @@ class Scenario:
     """RLS initial variance of k_e [(N/m)^2] (1000 N/m standard deviation)."""
     rls_p0_f: float = 1.0e2
     """RLS initial variance of the force offset [N^2]."""
+    rls_k_force_threshold: float = 0.5
+    """RLS: k_e_hat is held until f_c exceeds this [N] (>= contact_threshold); 2 N removes
+    the first-contact bounce at some cost in k_e_hat accuracy (RlsEstimator docstring)."""
 
     # --- environment (eq. 7) ---
     contact: str = "spring"
@@ -230,6 +233,13 @@ class Scenario:
         _range("rls_q_k", self.rls_q_k, 0.0, None, "a variance rate")
         _range("rls_p0_k", self.rls_p0_k, 1e-12, None, "a variance")
         _range("rls_p0_f", self.rls_p0_f, 1e-12, None, "a variance")
+        _range(
+            "rls_k_force_threshold",
+            self.rls_k_force_threshold,
+            self.contact_threshold,
+            200.0,
+            "a force in N, at least contact_threshold",
+        )
         _range("k_e", self.k_e, 1e-6, None, "the skin stiffness must be positive")
         _range("slope_rate", self.slope_rate, -1.0, 1.0, "a surface velocity in m/s")
         _range("sine_amplitude", self.sine_amplitude, 0.0, 0.1, "a surface amplitude in m")
@@ -309,21 +319,19 @@ class Scenario:
         )
 
     def _check_k_i_bound(self) -> None:
-        """The k_i guard (eq. 39, verified and tightened by linearization, issue 3). The bound
-        falls as the skin stiffens, so it is taken at max(k_e_hat0, k_e): the controller's
-        knowledge and, in simulation, the true skin (a k_e_hat0 below the truth would make the
-        bound optimistic)."""
+        """The k_i guard (eq. 39, verified and tightened by linearization, issue 3), at the
+        stiffness of :func:`usdrake.analysis.stability.guard_k_e`."""
         if self.controller != "iaac" or self.k_i == 0.0:
             return
         from threadpoolctl import threadpool_limits
 
-        from usdrake.analysis.stability import check_k_i
+        from usdrake.analysis.stability import check_k_i, guard_k_e
 
         key = (
             self.m,
             self.b,
             self.k,
-            max(self.k_e_hat0, self.k_e),
+            guard_k_e(self),
             self.servo,
             self.servo_bandwidth_hz,
             self.servo_damping,
@@ -369,17 +377,21 @@ def _range(name: str, value: Any, lo: float | None, hi: float | None, why: str) 
         raise ScenarioError(f"{name} = {value!r} is outside [{lo_s}, {hi_s}]: {why}")
 
 
+def load_yaml_dataclass(schema: type, path: str | Path | None, defaults: Any) -> Any:
+    """``defaults`` updated from a YAML file with pydrake's ``yaml_load_typed`` (unknown
+    fields are an error, reported as :class:`ScenarioError` naming the file); not validated."""
+    if path is None:
+        return defaults
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path), defaults=copy.deepcopy(defaults))
+    except RuntimeError as err:
+        raise ScenarioError(f"{path}: {err}") from err
+
+
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
     """Load a scenario from YAML (unknown fields are an error), apply ``field=value`` overrides
     (values parsed as YAML scalars) and validate."""
-    scenario = Scenario()
-    if path is not None:
-        try:
-            scenario = yaml_load_typed(
-                schema=Scenario, filename=str(path), defaults=copy.deepcopy(scenario)
-            )
-        except RuntimeError as err:
-            raise ScenarioError(f"{path}: {err}") from err
+    scenario = load_yaml_dataclass(Scenario, path, Scenario())
     return apply_overrides(scenario, overrides or [])
 
 
