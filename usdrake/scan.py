@@ -176,16 +176,25 @@ def path_waypoints(sc: ScanScenario) -> tuple[list[float], list[RigidTransform]]
         for (x, y), si in zip(pts, s, strict=True)
     ]
     t0, t1 = sc.scan_window
-    times = [0.0] + list(t0 + s * (t1 - t0))
-    poses = [frames[0]] + frames
-    t_hold = t1 + sc.hold_end
+    return timed_waypoints(sc, frames, t0 + s * (t1 - t0))
+
+
+def timed_waypoints(
+    sc: ScanScenario, frames: list[RigidTransform], scan_times
+) -> tuple[list[float], list[RigidTransform]]:
+    """The scan timeline around ``frames`` (reached at ``scan_times`` [s]): hold frames[0]
+    from t = 0 (approach and contact, ``sc.dwell``), move through the frames, hold the last
+    for ``sc.hold_end``, retract ``sc.retract_height`` along its +Nz in ``sc.retract_time``."""
+    times = [0.0] + [float(t) for t in scan_times]
+    poses = [frames[0]] + list(frames)
+    t_hold = times[-1] + sc.hold_end
     up = RigidTransform([0.0, 0.0, sc.retract_height])
     times += [t_hold, t_hold + sc.retract_time]
     poses += [frames[-1], frames[-1] @ up]
     if sc.hold_end == 0.0:
         times.pop(-2)
         poses.pop(-2)
-    if sc.dwell == 0.0:
+    if times[1] == 0.0:  # no dwell: the scan starts at t = 0
         times.pop(0)
         poses.pop(0)
     return times, poses

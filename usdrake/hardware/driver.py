@@ -29,8 +29,9 @@ from usdrake.hardware import (
 )
 from usdrake.hardware.codec import CommandDecoder, utime
 from usdrake.hardware.faults import Faults, FaultySensor
+from usdrake.plants.sim1d import position_servo
 from usdrake.scenario import Scenario
-from usdrake.systems import PositionServo1D, SkinContact1D, SurfaceProfile
+from usdrake.systems import SkinContact1D, SurfaceProfile
 from usdrake.systems.layered_skin import LayeredSkinContact1D
 
 DRIVER_LOG = ("f_c_true", "x", "x_e", "x_d_driver")
@@ -117,16 +118,7 @@ def build_driver(
     builder.Connect(sub.get_output_port(), dec.get_input_port())
     for name in ("x_d", "mode", "seq"):
         builder.Connect(dec.GetOutputPort(name), gate.GetInputPort(name))
-    servo = builder.AddNamedSystem(
-        "servo",
-        PositionServo1D(
-            scenario.servo,
-            scenario.servo_bandwidth_hz,
-            scenario.servo_damping,
-            scenario.x0,
-            scenario.v0,
-        ),
-    )
+    servo = builder.AddNamedSystem("servo", position_servo(scenario))
     builder.Connect(gate.get_output_port(), servo.get_input_port())
     if faults.kind == "breathing":
         surface = SurfaceProfile("sine", scenario.x_e0, 0.0, faults.amplitude, faults.frequency)

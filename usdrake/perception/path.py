@@ -216,21 +216,9 @@ def scan_waypoints(path: PlannedPath, sc) -> tuple[list[float], list[RigidTransf
     :func:`usdrake.scan.path_waypoints`: hold the first frame for ``sc.dwell``, move at
     ``sc.scan_speed`` over the horizontal arc length, hold ``sc.hold_end``, retract
     ``sc.retract_height`` along the last frame's +Nz in ``sc.retract_time``."""
-    frames = path.frames
-    t0 = sc.dwell
-    times = [0.0] + list(t0 + path.s / sc.scan_speed)
-    poses = [frames[0]] + list(frames)
-    t_hold = times[-1] + sc.hold_end
-    up = RigidTransform([0.0, 0.0, sc.retract_height])
-    times += [t_hold, t_hold + sc.retract_time]
-    poses += [frames[-1], frames[-1] @ up]
-    if sc.hold_end == 0.0:
-        times.pop(-2)
-        poses.pop(-2)
-    if sc.dwell == 0.0:
-        times.pop(0)
-        poses.pop(0)
-    return times, poses
+    from usdrake.scan import timed_waypoints
+
+    return timed_waypoints(sc, list(path.frames), sc.dwell + np.asarray(path.s) / sc.scan_speed)
 
 
 def load_cloud(path: str | Path) -> np.ndarray:

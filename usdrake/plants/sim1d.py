@@ -40,18 +40,20 @@ def surface_profile(scenario: Scenario) -> SurfaceProfile:
     )
 
 
+def position_servo(scenario: Scenario) -> PositionServo1D:
+    """The scenario's inner position loop (mode, bandwidth, damping, initial x0, v0)."""
+    return PositionServo1D(
+        scenario.servo,
+        scenario.servo_bandwidth_hz,
+        scenario.servo_damping,
+        scenario.x0,
+        scenario.v0,
+    )
+
+
 def add_sim1d_plant(builder: DiagramBuilder, scenario: Scenario) -> PlantPorts:
     """PositionServo1D -> SkinContact1D, wired; returns the plant's ports."""
-    servo = builder.AddNamedSystem(
-        "servo",
-        PositionServo1D(
-            scenario.servo,
-            scenario.servo_bandwidth_hz,
-            scenario.servo_damping,
-            scenario.x0,
-            scenario.v0,
-        ),
-    )
+    servo = builder.AddNamedSystem("servo", position_servo(scenario))
     contact = builder.AddNamedSystem(
         "skin_contact", SkinContact1D(scenario.k_e, surface_profile(scenario))
     )
