@@ -93,6 +93,11 @@ class ScanScenario:
     retract_height: float = 0.05
     retract_time: float = 1.0
     plant_time_step: float = 0.001
+    diffik_time_step: float = 0.002
+    """Period [s] of the differential IK (the robot's Cartesian interface); 0.01 runs ~15 %
+    faster at 1 ms (benchmarks/scan_speed.py notes) but is further from a 500 Hz robot."""
+    ft_period: float = 0.001
+    """F/T sensor sample period [s] (1 kHz)."""
     ft_noise_std: list[float] = field(
         default_factory=lambda: [0.06, 0.06, 0.06, 0.005, 0.005, 0.005]
     )
@@ -123,6 +128,8 @@ class ScanScenario:
             ("retract_height", self.retract_height, 0.0, 0.3),
             ("retract_time", self.retract_time, 0.01, 10.0),
             ("plant_time_step", self.plant_time_step, 1e-4, 0.002),
+            ("diffik_time_step", self.diffik_time_step, 1e-4, 0.05),
+            ("ft_period", self.ft_period, 1e-4, 0.02),
         )
         for name, value, lo, hi in checks:
             if not (math.isfinite(value) and lo <= value <= hi):
@@ -233,7 +240,11 @@ def build_scan_diagram(sc: ScanScenario, meshcat=None, waypoints: Waypoints | No
     builder = DiagramBuilder()
     X_WPh = RigidTransform(list(sc.phantom_xyz))
     plant = add_arm3d_plant(
-        builder, sc.phantom, X_WPh, q0, Arm3dConfig(time_step=sc.plant_time_step)
+        builder,
+        sc.phantom,
+        X_WPh,
+        q0,
+        Arm3dConfig(time_step=sc.plant_time_step, diffik_time_step=sc.diffik_time_step),
     )
     path = builder.AddNamedSystem("scan_path", ScanPath(times, poses))
 
@@ -246,6 +257,7 @@ def build_scan_diagram(sc: ScanScenario, meshcat=None, waypoints: Waypoints | No
                 gravity=zero,  # gravity is physical here: the weld load already carries it
                 noise_std=tuple(sc.ft_noise_std),
                 drift_rate=(0.0,) * 6,
+                period=sc.ft_period,
                 seed=sc.seed,
             )
         ),
