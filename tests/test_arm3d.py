@@ -127,3 +127,14 @@ def test_short_scan_keeps_the_force_in_a_band_below_the_hard_limit():
     settled = f[r.t > 0.7]
     assert np.all(np.abs(settled - 6.0) < 0.15 * 6.0)
     assert np.max(np.abs(r.signals["tilt"][r.t > 0.2])) < math.radians(1.0)
+
+
+def test_flat_pad_box_primitive_gives_the_mesh_contact():
+    """The flat phantom as a compliant Box (default in scans) vs its tet mesh: same force."""
+    sc = ScanScenario(dwell=0.5, path_start=[0.0, 0.0], path_end=[0.005, 0.0])
+    sc.controller = sc.controller.replace(x0=0.002)
+    box = run_scan(sc.replace(flat_as_box=True), duration=1.0)
+    mesh = run_scan(sc.replace(flat_as_box=False), duration=1.0)
+    assert box.signals["f_c_true"][-1] > 3.0  # in contact
+    diff = np.abs(box.signals["f_c_true"] - mesh.signals["f_c_true"])
+    assert diff.max() < 0.01

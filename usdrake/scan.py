@@ -98,6 +98,10 @@ class ScanScenario:
     faster at 1 ms (benchmarks/scan_speed.py notes) but is further from a 500 Hz robot."""
     ft_period: float = 0.001
     """F/T sensor sample period [s] (1 kHz)."""
+    flat_as_box: bool = True
+    """Model the ``flat`` phantom as a compliant Box primitive instead of its tet mesh: the
+    same contact (10 s IAAC scan: MSE 0.3450 vs 0.3451 N^2, identical band) with fewer contact
+    polygons, 1.46x faster at 1 ms. False uses the generated mesh."""
     ft_noise_std: list[float] = field(
         default_factory=lambda: [0.06, 0.06, 0.06, 0.005, 0.005, 0.005]
     )
@@ -245,6 +249,7 @@ def build_scan_diagram(sc: ScanScenario, meshcat=None, waypoints: Waypoints | No
         X_WPh,
         q0,
         Arm3dConfig(time_step=sc.plant_time_step, diffik_time_step=sc.diffik_time_step),
+        flat_as_box=sc.flat_as_box,
     )
     path = builder.AddNamedSystem("scan_path", ScanPath(times, poses))
 

@@ -33,7 +33,7 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
 
 from usdrake.models.arm import ARM_FILE, PROBE_LENGTH, PROBE_MASS, TOOL_FILE
-from usdrake.phantoms import add_phantom
+from usdrake.phantoms import add_phantom, make_phantom
 from usdrake.systems import FramePose, ProbeContactForce, WeldWrench
 
 HOME_Q = (3.14159, -1.9, 1.9, -1.57, -1.57, 0.0)
@@ -125,14 +125,44 @@ def solve_ik(
     return result.GetSolution(q)
 
 
+def add_flat_pad_primitive(plant: MultibodyPlant, X_WPh: RigidTransform) -> None:
+    """The ``flat`` phantom as a compliant hydroelastic Box primitive (same size, modulus,
+    dissipation and friction as its tet mesh; top face at the phantom frame's z = 0). Drake
+    meshes a box coarsely with an exact pressure field, so the contact is the same with fewer
+    polygons (46 vs 81 under the probe, measured)."""
+    from pydrake.geometry import (
+        AddCompliantHydroelasticProperties,
+        AddContactMaterial,
+        Box,
+        ProximityProperties,
+    )
+    from pydrake.multibody.plant import CoulombFriction
+
+    ph = make_phantom("flat")
+    x0, x1, y0, y1 = ph.extent
+    h = -ph.bottom_z
+    box = Box(x1 - x0, y1 - y0, h)
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(0.02, ph.hydroelastic_modulus, props)
+    AddContactMaterial(
+        ph.hunt_crossley_dissipation, None, CoulombFriction(ph.mu_static, ph.mu_dynamic), props
+    )
+    X_PhB = RigidTransform([0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5 * h])
+    world = plant.world_body()
+    plant.RegisterCollisionGeometry(world, X_WPh @ X_PhB, box, "flat_pad_box", props)
+    plant.RegisterVisualGeometry(world, X_WPh @ X_PhB, box, "flat_pad_visual", [0.9, 0.75, 0.7, 1])
+
+
 def add_arm3d_plant(
     builder: DiagramBuilder,
     phantom: str,
     X_WPh: RigidTransform,
     q0: np.ndarray,
     config: Arm3dConfig | None = None,
+    flat_as_box: bool = False,
 ) -> Arm3dPorts:
-    """Add plant, scene graph, phantom, joint servo, gravity feed-forward and DiffIK."""
+    """Add plant, scene graph, phantom, joint servo, gravity feed-forward and DiffIK.
+    ``flat_as_box``: the flat phantom as a Box primitive (:func:`add_flat_pad_primitive`)."""
     cfg = (config or Arm3dConfig()).validate()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(
@@ -144,7 +174,10 @@ def add_arm3d_plant(
     )
     plant.set_name("plant")
     arm, tool = add_robot(plant, cfg.X_WB)
-    add_phantom(plant, phantom, X_WPh)
+    if phantom == "flat" and flat_as_box:
+        add_flat_pad_primitive(plant, X_WPh)
+    else:
+        add_phantom(plant, phantom, X_WPh)
     for i in range(plant.num_actuators()):
         plant.get_joint_actuator(JointActuatorIndex(i)).set_controller_gains(
             PdControllerGains(p=cfg.kp[i], d=cfg.kd[i])
