@@ -20,6 +20,8 @@ from typing import Any
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from usdrake.safety_limits import SafetyLimits
+
 CONTROLLERS = ("ac", "aac", "iaac")
 SURFACES = ("flat", "slope", "sine")
 SERVOS = ("ideal", "second_order")
@@ -34,6 +36,9 @@ PLANTS = ("sim", "lcm")
 class ScenarioError(ValueError):
     """A scenario field has a value outside its allowed range."""
 
+
+_LIMITS = SafetyLimits()
+"""Defaults of the ``safety_*`` fields: the supervisor's own (one source)."""
 
 _K_I_BOUNDS: dict[tuple, float] = {}
 """Cache of k_i bounds per loop (m, b, k, k_e, servo, bandwidth, damping, period)."""
@@ -164,35 +169,35 @@ class Scenario:
     # --- safety supervisor (usdrake.systems.safety_supervisor; always on with plant: lcm) ---
     safety: bool = False
     """Insert the SafetySupervisor between controller and a ``sim`` plant too."""
-    safety_force_limit: float = 25.0
+    safety_force_limit: float = _LIMITS.force_limit
     """Hard contact-force limit [N]; the supervisor stops and retracts before reaching it."""
-    safety_force_margin: float = 0.5
+    safety_force_margin: float = _LIMITS.force_margin
     """The force trip is this far below the hard limit [N]."""
-    safety_lookahead_ticks: float = 5.0
+    safety_lookahead_ticks: float = _LIMITS.lookahead_ticks
     """The force is extrapolated this many ticks ahead with its rate (reaction latency)."""
-    safety_ft_range: float = 200.0
+    safety_ft_range: float = _LIMITS.ft_range
     """|F/T reading| above this is out of range and rejected [N]."""
-    safety_ft_jump_max: float = 3.0
+    safety_ft_jump_max: float = _LIMITS.ft_jump_max
     """Largest plausible force step between consecutive samples [N] (bias jumps trip)."""
-    safety_ft_timeout_ticks: int = 3
+    safety_ft_timeout_ticks: int = _LIMITS.ft_timeout_ticks
     """Trip (hold and retract) after more than this many ticks without a fresh valid sample."""
-    safety_ft_max_age_ticks: int = 5
+    safety_ft_max_age_ticks: int = _LIMITS.ft_max_age_ticks
     """Samples older than this many ticks (now - sample time) are rejected as stale."""
-    safety_v_max: float = 0.1
+    safety_v_max: float = _LIMITS.v_max
     """Commanded velocity clamp [m/s]."""
-    safety_x_min: float = -0.05
+    safety_x_min: float = _LIMITS.x_min
     """Displacement clamp: lowest commanded probe position [m]."""
-    safety_x_max: float = 0.2
+    safety_x_max: float = _LIMITS.x_max
     """Displacement clamp: highest commanded probe position [m]."""
-    safety_cmd_jump_max: float = 0.005
+    safety_cmd_jump_max: float = _LIMITS.cmd_jump_max
     """Command guard: a command this far from the last safe command trips [m]."""
-    safety_start_offset_max: float = 0.002
+    safety_start_offset_max: float = _LIMITS.start_offset_max
     """Start guard: largest |x_d - x| of the first command [m]."""
-    safety_start_force_max: float = 5.0
+    safety_start_force_max: float = _LIMITS.start_force_max
     """Start guard: largest |f_c| when arming [N]."""
-    safety_retract_speed: float = 0.05
+    safety_retract_speed: float = _LIMITS.retract_speed
     """Retract velocity after a trip [m/s] (away from the body)."""
-    safety_retract_distance: float = 0.03
+    safety_retract_distance: float = _LIMITS.retract_distance
     """Retract distance after a trip [m]."""
 
     # --- run ---
@@ -296,26 +301,12 @@ class Scenario:
         """Whether build_diagram inserts the SafetySupervisor (always on hardware)."""
         return self.safety or self.plant == "lcm"
 
-    def safety_limits(self):
-        """The scenario's :class:`usdrake.systems.safety_supervisor.SafetyLimits`."""
-        from usdrake.systems.safety_supervisor import SafetyLimits
-
+    def safety_limits(self) -> SafetyLimits:
+        """The scenario's :class:`usdrake.safety_limits.SafetyLimits`: each
+        ``safety_<name>`` field fills the limit ``<name>``."""
+        names = {f.name for f in dataclasses.fields(SafetyLimits)}
         return SafetyLimits(
-            force_limit=self.safety_force_limit,
-            force_margin=self.safety_force_margin,
-            lookahead_ticks=self.safety_lookahead_ticks,
-            ft_range=self.safety_ft_range,
-            ft_jump_max=self.safety_ft_jump_max,
-            ft_timeout_ticks=self.safety_ft_timeout_ticks,
-            ft_max_age_ticks=self.safety_ft_max_age_ticks,
-            v_max=self.safety_v_max,
-            x_min=self.safety_x_min,
-            x_max=self.safety_x_max,
-            cmd_jump_max=self.safety_cmd_jump_max,
-            start_offset_max=self.safety_start_offset_max,
-            start_force_max=self.safety_start_force_max,
-            retract_speed=self.safety_retract_speed,
-            retract_distance=self.safety_retract_distance,
+            **{n: getattr(self, f"safety_{n}") for n in names if hasattr(self, f"safety_{n}")}
         )
 
     def _check_k_i_bound(self) -> None:
