@@ -54,9 +54,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--realtime",
         action="store_true",
-        help="pace the driver to the wall clock (a robot) instead of ticking in lockstep; the "
-        "1-D loops also try SCHED_FIFO, locked memory and a frozen GC (each not permitted is "
-        "reported, and the loop runs without it)",
+        help="pace the driver to the wall clock (a robot) instead of ticking in lockstep, "
+        "trying SCHED_FIFO, locked memory and a frozen GC (each not permitted is reported, "
+        "and the loop runs without it)",
     )
     p.add_argument(
         "--hub",
@@ -173,6 +173,11 @@ def _run_arm(args: argparse.Namespace) -> int:
     from usdrake.hardware.arm_cosim import run_arm_cosim, serve_arm_driver
 
     progress = show_progress(args)
+    if args.with_controller and args.realtime:
+        raise UsageError(
+            "--realtime paces the arm driver of a two-process run; --with-controller runs "
+            "both in one process in lockstep (drop one of them)"
+        )
     if args.with_controller:
         result = run_arm_cosim(sc, duration=duration, record=args.record, progress=progress)
         _print_arm(result, "controller (plant: lcm) + arm driver over memq://")
@@ -188,6 +193,11 @@ def _run_arm(args: argparse.Namespace) -> int:
     if args.hub:
         hub = _hub(url, duration)
     sync = "paced" if args.realtime else getattr(sc.plant, "sync", "lockstep")
+    rt = None
+    if args.realtime:
+        from usdrake.hardware.realtime import RealTime
+
+        rt = RealTime()
     with hub:
         print(f"arm driver on {url} ({sync}); waiting for the controller (usdrake scan)")
         result = serve_arm_driver(
@@ -199,8 +209,11 @@ def _run_arm(args: argparse.Namespace) -> int:
             timeout=sc.plant.timeout,
             startup=sc.plant.startup,
             progress=progress,
+            realtime=rt,
         )
     _print_arm(result, f"arm driver on {url} ({sync})")
+    if rt is not None:
+        print(rt.summary())
     return _write_json(args, result)
 
 

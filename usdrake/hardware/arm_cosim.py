@@ -131,12 +131,16 @@ def serve_arm_driver(
     timeout: float = 10.0,
     startup: float = 60.0,
     progress: bool = False,
+    realtime=None,
 ) -> ArmRunResult:
     """The simulated arm driver on ``url`` until ``duration`` [s] (default ``sc.duration``)
     of ticks: it announces itself until a controller's first command arrives (``startup``
     [s]), then ticks in ``lockstep`` with it (waiting at most ``timeout`` [s] for each
     command) or ``paced`` on the wall clock (a command not there by a tick's deadline: the
-    last one is held)."""
+    last one is held). ``realtime``: a :class:`~usdrake.hardware.realtime.RealTime`, entered
+    for the ticks (not the wait for the controller) and told the warm-up is over after
+    :data:`~usdrake.hardware.realtime.WARMUP` s of them."""
+    from usdrake.hardware.realtime import WARMUP
     from usdrake.progress import sim_bar
 
     if sync not in ("lockstep", "paced"):
@@ -162,17 +166,21 @@ def serve_arm_driver(
                 )
             driver.announce()
             pump_until(lcm, lambda: ticks.latest >= 0, 0.1, "command", deadline_ok=True)
-        wall0 = time.perf_counter()
-        while ticks.k < n:
-            k = ticks.k
-            if sync == "lockstep":
-                what = f"controller command for t = {(k + 1) * period:.3f} s on {url}"
-                pump_until(lcm, lambda k=k: ticks.k > k, timeout, what)
-            else:
-                wait = wall0 + (k + 1) * period - time.perf_counter()
-                pump_until(lcm, lambda: False, max(wait, 0.0), "", deadline_ok=True)
-                ticks.tick()
-            bar.update_to(ticks.k * period)
+        warmup = int(round(WARMUP / period))
+        with realtime or contextlib.nullcontext():
+            wall0 = time.perf_counter()
+            while ticks.k < n:
+                k = ticks.k
+                if realtime is not None and k >= warmup:
+                    realtime.warmed_up()  # once
+                if sync == "lockstep":
+                    what = f"controller command for t = {(k + 1) * period:.3f} s on {url}"
+                    pump_until(lcm, lambda k=k: ticks.k > k, timeout, what)
+                else:
+                    wait = wall0 + (k + 1) * period - time.perf_counter()
+                    pump_until(lcm, lambda: False, max(wait, 0.0), "", deadline_ok=True)
+                    ticks.tick()
+                bar.update_to(ticks.k * period)
     if record is not None:
         write_scenario_sidecar(record, sc)
     return truth_result(sc, driver, ticks.k, time.perf_counter() - start)
