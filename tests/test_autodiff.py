@@ -11,7 +11,7 @@ import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from usdrake.control.adaptive_estimator import AdaptiveEstimator
-from usdrake.control.config import PaperEstimator
+from usdrake.control.config import PaperEstimator, RlsEstimator
 from usdrake.control.integral_admittance import IntegralAdmittance
 from usdrake.control.rls_estimator import RecursiveLeastSquaresEstimator
 from usdrake.hardware.arm_driver import ArmCommandGate
@@ -62,6 +62,17 @@ CASES = {
     ),
     "symbolic estimator (SymbolicVectorSystem), out of contact": (
         lambda: _primitives("estimator", PaperEstimator(x_e_hat0=0.001)),
+        {"f_c": [0.0], "x": [-0.002]},
+        0.0,
+    ),
+    "symbolic RLS estimator (SymbolicVectorSystem), in contact": (
+        lambda: _primitives("rls", RlsEstimator()),
+        {"f_c": [12.0], "x": [-0.004]},
+        0.0,
+    ),
+    "symbolic RLS estimator (SymbolicVectorSystem), out of contact": (
+        # P11 = p0_k + its state: a prior of 1e6 would round the central difference's 1e-6
+        lambda: _primitives("rls", RlsEstimator(x_e_hat0=0.001, p0_k=1.0e2)),
         {"f_c": [0.0], "x": [-0.002]},
         0.0,
     ),
@@ -199,13 +210,17 @@ def _primitives(which: str, arg=None):
 
     from usdrake.control.adaptive_estimator import add_symbolic_estimator
     from usdrake.control.integral_admittance import add_affine_admittance
+    from usdrake.control.rls_estimator import add_symbolic_rls
     from usdrake.plants.skin_contact import add_symbolic_skin_contact
 
     builder = DiagramBuilder()
-    if which == "estimator":
-        _, (f_c,), x, x_r_hat, estimates = add_symbolic_estimator(
-            builder, arg, True, 0.5, 0.002, 20.0
-        )
+    if which in ("estimator", "rls"):
+        if which == "rls":
+            _, (f_c,), x, x_r_hat, estimates = add_symbolic_rls(builder, arg, 0.5, 0.002, 20.0)
+        else:
+            _, (f_c,), x, x_r_hat, estimates = add_symbolic_estimator(
+                builder, arg, True, 0.5, 0.002, 20.0
+            )
         ins, outs = {"f_c": f_c, "x": x}, {"x_r_hat": x_r_hat, "estimates": estimates}
     elif which == "admittance":
         _, f_c, x_r, x_d = add_affine_admittance(builder, 4.0, 450.0, 1000.0, 5.0, 0.002, 20.0)

@@ -182,6 +182,73 @@ def test_rls_out_of_contact_projection():
         RecursiveLeastSquaresEstimator(time_step=None)
 
 
+def _symbolic_rls(config: RlsEstimator):
+    from pydrake.systems.framework import DiagramBuilder
+
+    from usdrake.control.rls_estimator import add_symbolic_rls
+
+    builder = DiagramBuilder()
+    _, (f_c,), x, x_r_hat, estimates = add_symbolic_rls(builder, config, 0.5, 0.002, 20.0)
+    builder.ExportInput(f_c, "f_c")
+    builder.ExportInput(x, "x")
+    builder.ExportOutput(x_r_hat, "x_r_hat")
+    builder.ExportOutput(estimates, "estimates")
+    return builder.Build()
+
+
+@pytest.mark.parametrize(
+    "state, f_c, x",
+    [
+        ([12.0, 2500.0, 40.0, -3.0, 5.0e5], 12.0, -0.004),  # in contact: Kalman step on both
+        ([12.0, 2500.0, 40.0, -3.0, 5.0e5], 0.4 + 0.5, -0.004),  # below k_force_threshold
+        ([12.0, 150.0, 40.0, -3.0, 5.0e5], 30.0, -0.01),  # the step crosses k_min: clamped
+        ([0.0, 1000.0, 100.0, 0.0, 1.0e6], 0.0, -0.004),  # no force below x_e_hat: lowered
+        ([0.0, 1000.0, 100.0, 0.0, 1.0e6], 0.0, 0.01),  # free space above it: held
+    ],
+)
+def test_symbolic_rls_equals_the_python_rls(state, f_c, x):
+    """The SymbolicVectorSystem evaluates :func:`rls_step` as the Python
+    RecursiveLeastSquaresEstimator does, branch by branch (its state is the change since the
+    prior)."""
+    config = RlsEstimator(k_force_threshold=1.0)
+    py = RecursiveLeastSquaresEstimator(config, 0.5, 0.002)
+    sym = _symbolic_rls(config)
+    py_ctx, sym_ctx = py.CreateDefaultContext(), sym.CreateDefaultContext()
+    prior = np.array([0.0, config.k_e_hat0, config.p0_f, 0.0, config.p0_k])
+    py_ctx.SetDiscreteState(state)
+    sym_ctx.SetDiscreteState(np.array(state) - prior)
+    py.GetInputPort("f_d").FixValue(py_ctx, [20.0])
+    for system, ctx in ((py, py_ctx), (sym, sym_ctx)):
+        system.GetInputPort("f_c").FixValue(ctx, [f_c])
+        system.GetInputPort("x").FixValue(ctx, [x])
+    for name in ("x_r_hat", "estimates"):
+        np.testing.assert_allclose(
+            sym.GetOutputPort(name).Eval(sym_ctx), py.GetOutputPort(name).Eval(py_ctx), rtol=1e-15
+        )
+    py_next = py.EvalUniquePeriodicDiscreteUpdate(py_ctx).get_vector(0).CopyToVector()
+    sym_next = sym.EvalUniquePeriodicDiscreteUpdate(sym_ctx).get_vector(0).CopyToVector()
+    np.testing.assert_allclose(sym_next + prior, py_next, rtol=1e-12, atol=1e-12)
+    assert not np.array_equal(py_next, state) or x > 0.0  # the case moves an estimate
+
+
+def test_rls_law_is_the_kalman_step_of_its_docstring():
+    """:func:`rls_step` in contact is eps = f_c - phi' theta, K = P phi / (r + phi' P phi),
+    theta += K eps, P = P - K phi' P + T diag(q_f, q_k), written out with numpy here."""
+    from usdrake.control.rls_estimator import RlsConstants, rls_step
+
+    config = RlsEstimator()
+    law = RlsConstants.of(config, 0.5, 0.002)
+    theta, p = np.array([12.0, 2500.0]), np.array([[40.0, -3.0], [-3.0, 5.0e5]])
+    f_c, x = 12.0, -0.004
+    phi = np.array([1.0, -(x - law.x_ref)])
+    gain = p @ phi / (law.r + phi @ p @ phi)
+    theta_next = theta + gain * (f_c - phi @ theta)
+    p_next = p - np.outer(gain, phi @ p) + np.diag([law.q_f, law.q_k])
+    got = rls_step([*theta, p[0, 0], p[0, 1], p[1, 1]], f_c, x, law)
+    np.testing.assert_allclose(got[:2], theta_next, rtol=1e-14)
+    np.testing.assert_allclose(got[2:], [p_next[0, 0], p_next[0, 1], p_next[1, 1]], rtol=1e-12)
+
+
 # --- scalar conversion of every system ---
 SYSTEMS = [
     (lambda: SkinContact1D(2000.0, SurfaceProfile("sine", 0.0, 0, 0.003, 0.5)), {"x": -0.01}),

@@ -188,6 +188,40 @@ def AdaptiveEstimator_(T):
 AdaptiveEstimator = AdaptiveEstimator_[None]
 
 
+def add_symbolic_law(
+    builder: DiagramBuilder,
+    state: list,
+    dynamics: list,
+    inputs: list,
+    output: list,
+    time_step: float,
+) -> tuple[System, list[InputPort], InputPort, OutputPort, OutputPort]:
+    """An estimator law from Drake's C++ primitives, added to ``builder``: ``estimator``, a
+    discrete ``SymbolicVectorSystem`` (``state`` variables, their next values ``dynamics``,
+    ``inputs`` [f_c, x], ``output`` [x_r_hat, k_e_hat, x_e_hat] as expressions) at
+    ``time_step``, fed by the ``Multiplexer`` ``estimator_inputs`` [f_c, x] and split by the
+    ``Demultiplexer`` ``estimator_outputs``. A SymbolicVectorSystem starts at 0, so the state
+    is the change since the prior. Returns (estimator, [f_c], x, x_r_hat, estimates): an
+    estimator's ports, no f_d."""
+    from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
+
+    law = SymbolicVectorSystem(
+        state=state, input=inputs, dynamics=dynamics, output=output, time_period=time_step
+    )
+    estimator = builder.AddNamedSystem("estimator", law)
+    mux = builder.AddNamedSystem("estimator_inputs", Multiplexer([1, 1]))
+    demux = builder.AddNamedSystem("estimator_outputs", Demultiplexer([1, 2]))
+    builder.Connect(mux.get_output_port(), law.get_input_port())
+    builder.Connect(law.get_output_port(), demux.get_input_port())
+    return (
+        estimator,
+        [mux.get_input_port(0)],
+        mux.get_input_port(1),
+        demux.get_output_port(0),
+        demux.get_output_port(1),
+    )
+
+
 def add_symbolic_estimator(
     builder: DiagramBuilder,
     config: PaperEstimator,
@@ -196,16 +230,13 @@ def add_symbolic_estimator(
     time_step: float,
     f_d: float,
 ) -> tuple[System, list[InputPort], InputPort, OutputPort, OutputPort]:
-    """The sampled :class:`AdaptiveEstimator` from Drake's C++ primitives, added to
-    ``builder``: ``estimator``, a discrete ``SymbolicVectorSystem`` whose update is
-    :func:`gradient_step` in ``pydrake.symbolic`` (``if_then_else`` for the contact switch, the
-    projection and the clamp; held when ``adapt`` is False) and whose output is [x_r_hat
-    (eq. 33, ``f_d`` [N] constant), k_e_hat, x_e_hat], fed by the ``Multiplexer``
-    ``estimator_inputs`` [f_c, x] and split by the ``Demultiplexer`` ``estimator_outputs``. Its
-    state is the change of the estimates since the prior (a SymbolicVectorSystem starts at 0).
-    Returns (estimator, [f_c], x, x_r_hat, estimates): AdaptiveEstimator's ports, no f_d."""
+    """The sampled :class:`AdaptiveEstimator` from Drake's C++ primitives
+    (:func:`add_symbolic_law`): its update is :func:`gradient_step` in ``pydrake.symbolic``
+    (``if_then_else`` for the contact switch, the projection and the clamp; held when
+    ``adapt`` is False), its output [x_r_hat (eq. 33, ``f_d`` [N] constant), k_e_hat,
+    x_e_hat]. Returns (estimator, [f_c], x, x_r_hat, estimates): AdaptiveEstimator's ports,
+    no f_d."""
     from pydrake.symbolic import Variable, if_then_else
-    from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
 
     config = validate(config, "estimator")
     if not time_step > 0.0:
@@ -220,22 +251,5 @@ def add_symbolic_estimator(
             k_hat, x_e_hat, f_c, x, config, float(contact_threshold), time_step, if_then_else
         )
         step = [k_next - k0, x_e_next - x_e0]
-    law = SymbolicVectorSystem(
-        state=[dk, dx_e],
-        input=[f_c, x],
-        dynamics=step,
-        output=[x_r0(float(f_d), k_hat, x_e_hat), k_hat, x_e_hat],
-        time_period=time_step,
-    )
-    estimator = builder.AddNamedSystem("estimator", law)
-    inputs = builder.AddNamedSystem("estimator_inputs", Multiplexer([1, 1]))
-    outputs = builder.AddNamedSystem("estimator_outputs", Demultiplexer([1, 2]))
-    builder.Connect(inputs.get_output_port(), law.get_input_port())
-    builder.Connect(law.get_output_port(), outputs.get_input_port())
-    return (
-        estimator,
-        [inputs.get_input_port(0)],
-        inputs.get_input_port(1),
-        outputs.get_output_port(0),
-        outputs.get_output_port(1),
-    )
+    output = [x_r0(float(f_d), k_hat, x_e_hat), k_hat, x_e_hat]
+    return add_symbolic_law(builder, [dk, dx_e], step, [f_c, x], output, time_step)

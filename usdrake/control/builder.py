@@ -104,11 +104,11 @@ def add_force_controller(
     ``reset`` inputs (supervisor, scan sequencer), so it is the IntegralAdmittance that has
     them. With ``primitives`` (default) the sampled loop is built from Drake's C++ primitives
     where the equations allow: the paper estimator (or AC's held prior) by
-    :func:`~usdrake.control.adaptive_estimator.add_symbolic_estimator`, the ungated eq. 34 by
+    :func:`~usdrake.control.adaptive_estimator.add_symbolic_estimator`, the RLS estimator by
+    :func:`~usdrake.control.rls_estimator.add_symbolic_rls`, the ungated eq. 34 by
     :func:`~usdrake.control.integral_admittance.add_affine_admittance`; otherwise (and for the
-    continuous loop, the RLS estimator, a gated integral, a diagram with continuous states,
-    where Drake's discrete SymbolicVectorSystem cannot be) the Python systems, with an
-    ``f_d`` source."""
+    continuous loop, a gated integral, a diagram with continuous states, where Drake's
+    discrete SymbolicVectorSystem cannot be) the Python systems, with an ``f_d`` source."""
     continuous = any(s.num_continuous_states() > 0 for s in builder.GetSystems())
     sampled = primitives and loop.period is not None and not continuous
     a = loop.admittance
@@ -120,7 +120,13 @@ def add_force_controller(
             f_d = builder.AddNamedSystem("f_d", ConstantVectorSource([loop.f_d]))
         return f_d.get_output_port()
 
-    if sampled and (isinstance(loop.estimator, PaperEstimator) or not loop.adapts):
+    if sampled and isinstance(loop.estimator, RlsEstimator) and loop.adapts:
+        from usdrake.control.rls_estimator import add_symbolic_rls
+
+        estimator, f_c, x, x_r_hat, estimates = add_symbolic_rls(
+            builder, loop.estimator, loop.contact_threshold, loop.period, loop.f_d
+        )
+    elif sampled:
         from usdrake.control.adaptive_estimator import add_symbolic_estimator
 
         est = loop.estimator if loop.adapts else held_prior(loop.estimator)

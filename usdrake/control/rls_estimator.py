@@ -4,14 +4,95 @@ alternative to the paper's gradient law (same ports as AdaptiveEstimator)."""
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 
-import numpy as np
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.framework import (
+    BasicVector_,
+    DiagramBuilder,
+    InputPort,
+    LeafSystem_,
+    OutputPort,
+    System,
+)
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from usdrake.config import validate
-from usdrake.control.adaptive_estimator import clamp
-from usdrake.control.config import RlsEstimator
+from usdrake.control.adaptive_estimator import add_symbolic_law, clamp
+from usdrake.control.config import RlsEstimator, x_r0
+from usdrake.scalar import pick
+
+
+@dataclass(frozen=True)
+class RlsConstants:
+    """The numbers of one RLS law (:class:`RecursiveLeastSquaresEstimator`): ``x_ref`` [m],
+    ``r`` [N^2], ``q_f``, ``q_k`` (per step: rate x time step), the thresholds [N] and the
+    k_e_hat bounds [N/m]."""
+
+    x_ref: float
+    r: float
+    q_f: float
+    q_k: float
+    contact_threshold: float
+    k_force_threshold: float
+    k_min: float
+    k_max: float
+
+    @classmethod
+    def of(cls, c: RlsEstimator, contact_threshold: float, time_step: float) -> RlsConstants:
+        return cls(
+            float(c.x_e_hat0),
+            float(c.noise_var),
+            float(c.q_f) * time_step,
+            float(c.q_k) * time_step,
+            float(contact_threshold),
+            float(c.k_force_threshold),
+            float(c.k_e_hat_min),
+            float(c.k_e_hat_max),
+        )
+
+    def initial_state(self, c: RlsEstimator) -> list[float]:
+        """[f_0, k_e, P00, P01, P11] at the start: the prior."""
+        return [0.0, float(c.k_e_hat0), float(c.p0_f), 0.0, float(c.p0_k)]
+
+
+def rls_estimates(f_0, k_e, k: RlsConstants, where=pick) -> tuple:
+    """(k_e_hat, x_e_hat) of the RLS parameters: k_e projected onto [k_min, k_max], x_e_hat =
+    x_ref + f_0 / k_e_hat."""
+    k_hat = clamp(k_e, k.k_min, k.k_max, where)
+    return k_hat, k.x_ref + f_0 / k_hat
+
+
+def rls_step(state, f_c, x, k: RlsConstants, where=pick) -> tuple:
+    """One sampled update of :class:`RecursiveLeastSquaresEstimator`: the next [f_0, k_e, P00,
+    P01, P11] from ``state`` and the sample (f_c, x); ``where(condition, a, b)`` picks a
+    branch (:func:`~usdrake.scalar.pick` for numbers, ``pydrake.symbolic.if_then_else`` for
+    expressions, so Drake's SymbolicVectorSystem evaluates the same law)."""
+    f_0, k_e, p00, p01, p11 = state
+    zero = 0.0 * x
+    # in contact: the Kalman step on phi = [1, -(x - x_ref)] (k_e held below k_force_threshold)
+    phi0, phi1 = 1.0 + zero, -(x - k.x_ref)
+    u1 = where(f_c > k.k_force_threshold, phi1, zero)
+    pp0, pp1 = p00 * phi0 + p01 * u1, p01 * phi0 + p11 * u1
+    denom = k.r + (phi0 * pp0 + u1 * pp1)
+    g0, g1 = pp0 / denom, pp1 / denom
+    eps = f_c - (phi0 * f_0 + phi1 * k_e)
+    in_f_0 = f_0 + g0 * eps
+    in_k_e = clamp(k_e + g1 * eps, k.k_min, k.k_max, where)
+    in_p00 = p00 - g0 * pp0 + k.q_f
+    in_p01 = 0.5 * ((p01 - g0 * pp1 + 0.0) + (p01 - g1 * pp0 + 0.0))
+    in_p11 = p11 - g1 * pp1 + k.q_k
+    # out of contact: x_e <= x + f_c / k_e_hat ("at most f_c at x"); nothing else is learnt
+    k_hat, x_e_hat = rls_estimates(f_0, k_e, k, where)
+    x_e_max = x + f_c / k_hat
+    out_f_0 = where(x_e_hat > x_e_max, k_hat * (x_e_max - k.x_ref), f_0)
+    contact = f_c > k.contact_threshold
+    return (
+        where(contact, in_f_0, out_f_0),
+        where(contact, in_k_e, k_e),
+        where(contact, in_p00, p00),
+        where(contact, in_p01, 0.5 * (p01 + p01)),
+        where(contact, in_p11, p11),
+    )
 
 
 @TemplateSystem.define("RecursiveLeastSquaresEstimator_", scope=sys.modules[__name__])
@@ -64,16 +145,11 @@ def RecursiveLeastSquaresEstimator_(T):
             self.params = dict(
                 config=config, contact_threshold=contact_threshold, time_step=time_step
             )
-            c = config
-            self.x_ref, self.r = float(c.x_e_hat0), float(c.noise_var)
-            self.q = np.diag([c.q_f * time_step, c.q_k * time_step])
-            self.contact_threshold = float(contact_threshold)
-            self.k_force_threshold = float(c.k_force_threshold)
-            self.k_min, self.k_max = float(c.k_e_hat_min), float(c.k_e_hat_max)
+            self.law = RlsConstants.of(config, contact_threshold, time_step)
             self.f_c_port = self.DeclareVectorInputPort("f_c", 1)
             self.x_port = self.DeclareVectorInputPort("x", 1)
             self.f_d_port = self.DeclareVectorInputPort("f_d", 1)
-            self.DeclareDiscreteState(BasicVector_[T]([0.0, c.k_e_hat0, c.p0_f, 0.0, c.p0_k]))
+            self.DeclareDiscreteState(BasicVector_[T](self.law.initial_state(config)))
             self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
             f_d_ticket = self.input_port_ticket(self.f_d_port.get_index())
             self.DeclareVectorOutputPort(
@@ -89,44 +165,28 @@ def RecursiveLeastSquaresEstimator_(T):
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, **other.params, converter=converter)
 
-        def estimates(self, state: np.ndarray) -> tuple:
-            """(k_e_hat, x_e_hat) from the RLS state."""
-            k_hat = clamp(state[1], self.k_min, self.k_max)
-            return k_hat, self.x_ref + state[0] / k_hat
+        def _state(self, context) -> tuple:
+            v = context.get_discrete_state(0)
+            return tuple(v.GetAtIndex(i) for i in range(5))
 
         def _update(self, context, discrete_state) -> None:
-            s = context.get_discrete_state(0).get_value()
             f_c = self.f_c_port.EvalBasicVector(context).GetAtIndex(0)
             x = self.x_port.EvalBasicVector(context).GetAtIndex(0)
-            theta = np.array([s[0], s[1]])
-            p = np.array([[s[2], s[3]], [s[3], s[4]]])
-            if f_c > self.contact_threshold:
-                phi = np.array([1.0 + 0.0 * x, -(x - self.x_ref)])
-                # Below k_force_threshold the penetration is too small to tell k_e from f_0:
-                # only f_0 (the surface position) is updated, k_e_hat is held.
-                phi_u = phi if f_c > self.k_force_threshold else np.array([phi[0], 0.0 * x])
-                p_phi = p @ phi_u
-                gain = p_phi / (self.r + phi_u @ p_phi)
-                theta = theta + gain * (f_c - phi @ theta)
-                p = p - np.outer(gain, p_phi) + self.q
-                theta[1] = clamp(theta[1], self.k_min, self.k_max)
-            else:
-                k_hat, x_e_hat = self.estimates(s)
-                x_e_max = x + f_c / k_hat  # (almost) no force at x: the surface is not above
-                if x_e_hat > x_e_max:
-                    theta[0] = k_hat * (x_e_max - self.x_ref)
-            discrete_state.get_mutable_vector(0).SetFromVector(
-                [theta[0], theta[1], p[0, 0], 0.5 * (p[0, 1] + p[1, 0]), p[1, 1]]
-            )
+            out = discrete_state.get_mutable_vector(0)
+            for i, value in enumerate(rls_step(self._state(context), f_c, x, self.law)):
+                out.SetAtIndex(i, value)
+
+        def _estimates(self, context) -> tuple:
+            v = context.get_discrete_state(0)
+            return rls_estimates(v.GetAtIndex(0), v.GetAtIndex(1), self.law)
 
         def _calc_x_r_hat(self, context, output) -> None:
-            k_hat, x_e_hat = self.estimates(context.get_discrete_state(0).get_value())
-            output.SetAtIndex(
-                0, x_e_hat - self.f_d_port.EvalBasicVector(context).GetAtIndex(0) / k_hat
-            )
+            k_hat, x_e_hat = self._estimates(context)
+            f_d = self.f_d_port.EvalBasicVector(context).GetAtIndex(0)
+            output.SetAtIndex(0, x_r0(f_d, k_hat, x_e_hat))  # eq. 33
 
         def _calc_estimates(self, context, output) -> None:
-            k_hat, x_e_hat = self.estimates(context.get_discrete_state(0).get_value())
+            k_hat, x_e_hat = self._estimates(context)
             output.SetAtIndex(0, k_hat)
             output.SetAtIndex(1, x_e_hat)
 
@@ -134,3 +194,36 @@ def RecursiveLeastSquaresEstimator_(T):
 
 
 RecursiveLeastSquaresEstimator = RecursiveLeastSquaresEstimator_[None]
+
+
+def add_symbolic_rls(
+    builder: DiagramBuilder,
+    config: RlsEstimator,
+    contact_threshold: float,
+    time_step: float,
+    f_d: float,
+) -> tuple[System, list[InputPort], InputPort, OutputPort, OutputPort]:
+    """The sampled :class:`RecursiveLeastSquaresEstimator` from Drake's C++ primitives
+    (:func:`~usdrake.control.adaptive_estimator.add_symbolic_law` on :func:`rls_step`, ``f_d``
+    [N] constant). Returns (estimator, [f_c], x, x_r_hat, estimates): the Python system's
+    ports, no f_d."""
+    from pydrake.symbolic import Variable, if_then_else
+
+    config = validate(config, "estimator")
+    if not time_step > 0.0:
+        raise ValueError(f"time_step = {time_step!r} must be > 0 s")
+    law = RlsConstants.of(config, contact_threshold, time_step)
+    s0 = law.initial_state(config)
+    delta = [Variable(n) for n in ("df_0", "dk_e", "dP00", "dP01", "dP11")]
+    f_c, x = Variable("f_c"), Variable("x")
+    state = [d + v for d, v in zip(delta, s0, strict=True)]
+    step = rls_step(state, f_c, x, law, if_then_else)
+    k_hat, x_e_hat = rls_estimates(state[0], state[1], law, if_then_else)
+    return add_symbolic_law(
+        builder,
+        delta,
+        [n - v for n, v in zip(step, s0, strict=True)],
+        [f_c, x],
+        [x_r0(float(f_d), k_hat, x_e_hat), k_hat, x_e_hat],
+        time_step,
+    )
