@@ -17,9 +17,10 @@ Each case is run ``--repeats`` times after one warm-up run, the cases taking tur
 load which comes and goes hits them alike; the best wall time is printed with the load average
 before and after. Python compiles every module it imports unless it finds its bytecode cache:
 with ``PYTHONDONTWRITEBYTECODE`` set (as on some shared machines) none is written, and each
-process compiles several hundred modules again. ``--bytecode`` clears that variable for the
-runs (the warm-up run then writes the ``__pycache__`` folders a normal install has); the
-header says which applies.
+process would compile several hundred modules again. ``uv sync`` precompiles the installed
+dependencies (``compile-bytecode`` in ``pyproject.toml``), so then only usdrake's own modules
+are compiled at each start. ``--bytecode`` clears that variable for the runs (the warm-up run
+then writes usdrake's ``__pycache__`` folders too); the header says which applies.
 """
 
 from __future__ import annotations
