@@ -139,3 +139,34 @@ def test_driver_command_realtime_reports_the_steps(refused, capsys):
     out, err = capsys.readouterr()
     assert "SCHED_FIFO priority 10 not applied (EPERM" in err
     assert "real-time steps applied: gc_off, gc_freeze; not applied: sched_fifo" in out
+
+
+def test_the_arm_driver_runs_its_paced_ticks_in_realtime_mode(refused):
+    """``usdrake driver --arm --realtime``: the 6-DoF driver, paced, enters the real-time mode
+    for its ticks, ends the warm-up, and restores everything; the controller (the scan over
+    LCM, in a second thread here) runs against it on a loopback hub."""
+    import threading
+
+    from usdrake.hardware.arm_cosim import serve_arm_driver
+    from usdrake.lcm.hub import running_hub
+    from usdrake.resources import models_dir
+    from usdrake.scan.run import run_scan
+    from usdrake.scan.scenario import load_scan_scenario
+
+    sc = load_scan_scenario(models_dir() / "scenarios" / "scan_lcm.yaml")
+    rt = RealTime(echo=lambda line: None)
+    done: dict = {}
+    with running_hub(port=0, max_time=120.0, idle=120.0) as url:
+        sc = sc.replace(**{"plant.url": url, "plant.timeout": 30.0})
+
+        def drive() -> None:
+            done["driver"] = serve_arm_driver(sc, url, 0.6, "paced", timeout=30.0, realtime=rt)
+
+        driver = threading.Thread(target=drive, daemon=True)
+        driver.start()
+        run_scan(sc, duration=0.6)
+        driver.join(timeout=60.0)
+    assert done["driver"].metrics["ticks"] == 300  # 0.6 s at 2 ms, past the 0.5 s warm-up
+    assert rt.applied == ["gc_off", "gc_freeze"] and set(rt.refused) == {"sched_fifo", "mlockall"}
+    assert refused.calls == [("mlockall", MCL_CURRENT | MCL_FUTURE)]
+    assert gc.isenabled() and gc.get_freeze_count() == 0
