@@ -50,7 +50,8 @@ def stats(name: str, values_s: np.ndarray) -> str:
 
 def run_loop(duration: float, warmup: float, pacing: str, rt: RealTime | None, gc_on: bool):
     """One paced run; returns (controller compute, controller CPU, driver compute, |period -
-    T|, trip code, final true force), the arrays without the warm-up ticks."""
+    T|, trip code, final true force, period, simulator steps per tick), the arrays without the
+    warm-up ticks."""
     scenario = Scenario(duration=duration + warmup)
     period = scenario.time_step
     lcm = DrakeLcm("memq://")
@@ -95,12 +96,17 @@ def run_loop(duration: float, warmup: float, pacing: str, rt: RealTime | None, g
         int(status["trip_code"][-1]),
         float(truth["f_c_true"][-1]),
         period,
+        sim.get_num_steps_taken() / n,
     )
 
 
 def report(title: str, result, realtime: bool) -> tuple[bool, bool]:
-    ctrl_c, ctrl_cpu, drv_c, periods, trips, force, period = result
+    ctrl_c, ctrl_cpu, drv_c, periods, trips, force, period, steps = result
     print(title)
+    print(
+        f"  simulator steps per controller tick: {steps:.2f} (the LCM subscribers' message "
+        "updates take a step of their own)"
+    )
     print(stats("controller compute (step + pump)", ctrl_c))
     print(stats("controller CPU time (thread_time)", ctrl_cpu))
     print(stats("driver compute (step + pump)", drv_c))
