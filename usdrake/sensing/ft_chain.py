@@ -150,28 +150,33 @@ def CompensatedFTSensor_(T):
 
         def _body_rotation(self, context) -> list:
             R = self._R.Eval(context)[self._body].rotation().matrix()
-            return R.ravel().tolist() if T is float else list(R.ravel())
+            if T is float:  # row-major, read row by row (cheaper than ravel, same values)
+                rows = R.tolist()
+                return rows[0] + rows[1] + rows[2]
+            return list(R.ravel())
 
         def _update(self, context, discrete_state) -> None:
             raw = self._model.sample(
                 context.get_time(), self._load(context), self._rotation(context)
             )
             vec = discrete_state.get_mutable_vector()
-            for i in range(6):
-                vec.SetAtIndex(i, raw[i])
+            for i, r in enumerate(raw):
+                vec.SetAtIndex(i, r)
+
+        def _reading(self, context):
+            """The held raw reading (6), as Python floats for doubles."""
+            v = context.get_discrete_state(0)
+            return v.value().tolist() if T is float else v.get_value()
 
         def _wrench(self, context) -> list:
-            v = context.get_discrete_state(0)
-            F = v.value().tolist() if T is float else v.get_value()
-            return self._law.wrench(F, self._rotation(context))
+            return self._law.wrench(self._reading(context), self._rotation(context))
 
         def _calc_wrench(self, context, output) -> None:
             for i, v in enumerate(self._wrench(context)):
                 output.SetAtIndex(i, v)
 
         def _calc_f_c(self, context, output) -> None:
-            v = context.get_discrete_state(0)
-            F = v.value().tolist() if T is float else v.get_value()
+            F = self._reading(context)
             output.SetAtIndex(0, self._law.reading_normal_force(F, self._rotation(context)))
 
     return Impl
