@@ -38,10 +38,11 @@ def axis_tilt(a, n) -> object:
     return dm.acos(dm.min(1.0 + 0.0 * c, dm.max(-1.0 + 0.0 * c, c)))
 
 
-def command_pose(T, X_WN, x_d):
-    """X_WP_d = X_WN Tz(x_d): the face frame x_d [m] along the outward normal +Nz."""
+def command_pose(pose_type: type, X_WN, x_d):
+    """X_WP_d = X_WN Tz(x_d): the face frame x_d [m] along the outward normal +Nz, as a
+    ``pose_type`` (the RigidTransform_ of the scalar type)."""
     R = X_WN.rotation()
-    return RigidTransform_[T](R, X_WN.translation() + R.col(2) * x_d)
+    return pose_type(R, X_WN.translation() + R.col(2) * x_d)
 
 
 def selected_height(context, x_d_port, mode_port, x_cmd_port):
@@ -72,6 +73,7 @@ def ProbeAxisAdapter_(T):
 
         def _construct(self, converter=None) -> None:
             LeafSystem_[T].__init__(self, converter)
+            self._pose_type = RigidTransform_[T]  # looked up once, not per command
             model = AbstractValue.Make(RigidTransform_[T]())
             self.measured_port = self.DeclareAbstractInputPort("X_WP", model)
             self.nominal_port = self.DeclareAbstractInputPort("X_WN", model)
@@ -112,7 +114,7 @@ def ProbeAxisAdapter_(T):
 
         def _calc_command(self, context, output) -> None:
             x = selected_height(context, self.x_d_port, self.mode_port, self.x_cmd_port)
-            output.set_value(command_pose(T, self.nominal_port.Eval(context), x))
+            output.set_value(command_pose(self._pose_type, self.nominal_port.Eval(context), x))
 
     return Impl
 

@@ -205,7 +205,12 @@ def ScanSequencer_(T):
                     move(self.retract_speed)
             elif mode == DONE:
                 move(0.0)
-            discrete_state.get_mutable_vector(0).SetFromVector(new)
+            out = discrete_state.get_mutable_vector(0)
+            if T is float:  # element-wise: cheaper than converting the list to a vector
+                for i, value in enumerate(new):
+                    out.SetAtIndex(i, value)
+            else:
+                out.SetFromVector(new)
 
         def _calc_mode(self, context, output) -> None:
             output.SetAtIndex(0, self._get(context, "mode"))
