@@ -28,21 +28,23 @@ def ProbeContactForce_(T):
             LeafSystem_[T].__init__(self, converter)
             self.probe_geometry = probe_geometry
             self.project_on_pose = bool(project_on_pose)
-            self.DeclareAbstractInputPort(
+            self._results = self.DeclareAbstractInputPort(
                 "contact_results", AbstractValue.Make(ContactResults_[T]())
             )
             if self.project_on_pose:
-                self.DeclareAbstractInputPort("X_WP", AbstractValue.Make(RigidTransform_[T]()))
+                self._pose = self.DeclareAbstractInputPort(
+                    "X_WP", AbstractValue.Make(RigidTransform_[T]())
+                )
             self.DeclareVectorOutputPort("f_c", 1, self._calc)
 
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, other.probe_geometry, other.project_on_pose, converter=converter)
 
         def _calc(self, context, output) -> None:
-            results = self.get_input_port(0).Eval(context)
+            results = self._results.Eval(context)
             is_float = T is float  # Python floats: the same IEEE results as numpy scalars
             if self.project_on_pose:
-                axis = self.get_input_port(1).Eval(context).rotation().col(2)
+                axis = self._pose.Eval(context).rotation().col(2)
                 axis = axis.tolist() if is_float else axis
             else:
                 axis = (0.0, 0.0, 1.0)
