@@ -118,11 +118,12 @@ def AdaptiveEstimator_(T):
             self.x_port = self.DeclareVectorInputPort("x", 1)
             self.f_d_port = self.DeclareVectorInputPort("f_d", 1)
             s0 = BasicVector_[T]([k_e_hat0, x_e_hat0])
+            group = None
             if time_step is None:
                 self.DeclareContinuousState(s0)
                 state_ticket = self.xc_ticket()
             else:
-                self.DeclareDiscreteState(s0)
+                group = self.DeclareDiscreteState(s0)
                 if adapt:
                     self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
                 state_ticket = self.xd_ticket()
@@ -130,9 +131,12 @@ def AdaptiveEstimator_(T):
             self.DeclareVectorOutputPort(
                 "x_r_hat", 1, self._calc_x_r_hat, prerequisites_of_calc={state_ticket, f_d_ticket}
             )
-            self.DeclareVectorOutputPort(
-                "estimates", 2, self._calc_estimates, prerequisites_of_calc={state_ticket}
-            )
+            if group is None:
+                self.DeclareVectorOutputPort(
+                    "estimates", 2, self._calc_estimates, prerequisites_of_calc={state_ticket}
+                )
+            else:  # the state itself: Drake's own output, no Python callback
+                self.DeclareStateOutputPort("estimates", group)
 
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, **other.params, converter=converter)
