@@ -163,38 +163,19 @@ class SampleModel:
         self.terms = gravity_terms(p.gravity)
         self.zero = (*p.gravity.F_0, *p.gravity.M_0)
         self.drift, self.std, self.resolution = p.drift_rate, p.noise_std, p.resolution
-        self.axes = tuple(zip(self.zero, self.drift, self.std, self.resolution, strict=True))
 
     def sample(self, t, F_c, R) -> list:
         """The quantized raw reading (6) at the sample of time ``t`` for the contact wrench
         ``F_c`` (6) and ``R`` = R_BS (row-major 9)."""
-        if isinstance(t, float):
-            return self.sample_float(t, F_c, R)
         k = int(round(_value(t) / self.period))
         t_k = k * self.period
         grav = gravity_wrench_from(self.terms, R)
         n = _noise_rows(self.seed, k // _NOISE_BLOCK)[k % _NOISE_BLOCK]  # = unit_noise(seed, k)
         zero, drift, std, res = self.zero, self.drift, self.std, self.resolution
         raw = [(grav[i] + zero[i]) + drift[i] * t_k + std[i] * n[i] + F_c[i] for i in range(6)]
+        if isinstance(t, float):  # _quantize inlined for doubles
+            return [round(r / q) * q if q > 0.0 else r for r, q in zip(raw, res, strict=True)]
         return [_quantize(raw[i], res[i]) for i in range(6)]
-
-    def sample_float(self, t: float, F_c: list, R: list) -> list:
-        """:meth:`sample` for Python floats: the same operations in the same order, the gravity
-        wrench (:func:`~usdrake.sensing.gravity_model.gravity_wrench_from`) and the per-axis
-        constants unrolled."""
-        k = int(round(t / self.period))
-        t_k = k * self.period
-        g0, g1, g2, x, y, z = self.terms
-        s0 = R[0] * g0 + R[3] * g1 + R[6] * g2
-        s1 = R[1] * g0 + R[4] * g1 + R[7] * g2
-        s2 = R[2] * g0 + R[5] * g1 + R[8] * g2
-        grav = (s0, s1, s2, y * s2 - z * s1, z * s0 - x * s2, x * s1 - y * s0)
-        n = _noise_rows(self.seed, k // _NOISE_BLOCK)[k % _NOISE_BLOCK]
-        out = []
-        for g, (zero, drift, std, q), n_i, f in zip(grav, self.axes, n, F_c, strict=True):
-            r = (g + zero) + drift * t_k + std * n_i + f
-            out.append(round(r / q) * q if q > 0.0 else r)
-        return out
 
 
 @TemplateSystem.define("FTSensor_", scope=sys.modules[__name__])

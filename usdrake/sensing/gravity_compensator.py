@@ -31,7 +31,6 @@ class Compensation:
             raise ValueError(f"probe_axis_S = {probe_axis_S!r} must be a unit 3-vector")
         self.params, self.mode, self.probe_axis_S = params, mode, tuple(axis.tolist())
         self.terms = gravity_terms(params)
-        self._g_B = self.terms[:3]
         self.zero = (*params.F_0, *params.M_0)
 
     def wrench(self, F, R) -> list:
@@ -54,13 +53,9 @@ class Compensation:
             zero = self.zero
             w = [F[0] - zero[0], F[1] - zero[1], F[2] - zero[2]]
         else:
-            g0, g1, g2 = self._g_B
-            z0, z1, z2 = self.zero[:3]
-            w = (  # unrolled: the same operations as wrench()'s first three components
-                F[0] - z0 - (R[0] * g0 + R[3] * g1 + R[6] * g2),
-                F[1] - z1 - (R[1] * g0 + R[4] * g1 + R[7] * g2),
-                F[2] - z2 - (R[2] * g0 + R[5] * g1 + R[8] * g2),
-            )
+            g0, g1, g2 = self.terms[:3]
+            zero = self.zero
+            w = [F[j] - zero[j] - (R[0 + j] * g0 + R[3 + j] * g1 + R[6 + j] * g2) for j in range(3)]
         return -(a[0] * w[0] + a[1] * w[1] + a[2] * w[2])
 
     def normal_force(self, w) -> object:
