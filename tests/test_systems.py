@@ -183,17 +183,9 @@ def test_rls_out_of_contact_projection():
 
 
 def _symbolic_rls(config: RlsEstimator):
-    from pydrake.systems.framework import DiagramBuilder
-
     from usdrake.control.rls_estimator import add_symbolic_rls
 
-    builder = DiagramBuilder()
-    _, (f_c,), x, x_r_hat, estimates = add_symbolic_rls(builder, config, 0.5, 0.002, 20.0)
-    builder.ExportInput(f_c, "f_c")
-    builder.ExportInput(x, "x")
-    builder.ExportOutput(x_r_hat, "x_r_hat")
-    builder.ExportOutput(estimates, "estimates")
-    return builder.Build()
+    return _estimator_diagram(lambda builder: add_symbolic_rls(builder, config, 0.5, 0.002, 20.0))
 
 
 @pytest.mark.parametrize(
@@ -286,14 +278,20 @@ def test_autodiff_gradient_of_contact_force():
 
 
 def _symbolic_estimator(config: PaperEstimator, adapt: bool = True):
-    from pydrake.systems.framework import DiagramBuilder
 
     from usdrake.control.adaptive_estimator import add_symbolic_estimator
 
-    builder = DiagramBuilder()
-    _, (f_c,), x, x_r_hat, estimates = add_symbolic_estimator(
-        builder, config, adapt, 0.5, 0.002, 20.0
+    return _estimator_diagram(
+        lambda builder: add_symbolic_estimator(builder, config, adapt, 0.5, 0.002, 20.0)
     )
+
+
+def _estimator_diagram(add):
+    """A diagram of the estimator that ``add(builder)`` adds, its ports exported by name."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    _, (f_c,), x, x_r_hat, estimates = add(builder)
     builder.ExportInput(f_c, "f_c")
     builder.ExportInput(x, "x")
     builder.ExportOutput(x_r_hat, "x_r_hat")
