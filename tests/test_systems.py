@@ -209,14 +209,7 @@ def test_symbolic_rls_equals_the_python_rls(state, f_c, x):
     prior = np.array([0.0, config.k_e_hat0, config.p0_f, 0.0, config.p0_k])
     py_ctx.SetDiscreteState(state)
     sym_ctx.SetDiscreteState(np.array(state) - prior)
-    py.GetInputPort("f_d").FixValue(py_ctx, [20.0])
-    for system, ctx in ((py, py_ctx), (sym, sym_ctx)):
-        system.GetInputPort("f_c").FixValue(ctx, [f_c])
-        system.GetInputPort("x").FixValue(ctx, [x])
-    for name in ("x_r_hat", "estimates"):
-        np.testing.assert_allclose(
-            sym.GetOutputPort(name).Eval(sym_ctx), py.GetOutputPort(name).Eval(py_ctx), rtol=1e-15
-        )
+    _same_outputs(py, py_ctx, sym, sym_ctx, f_c, x)
     py_next = py.EvalUniquePeriodicDiscreteUpdate(py_ctx).get_vector(0).CopyToVector()
     sym_next = sym.EvalUniquePeriodicDiscreteUpdate(sym_ctx).get_vector(0).CopyToVector()
     np.testing.assert_allclose(sym_next + prior, py_next, rtol=1e-12, atol=1e-12)
@@ -286,6 +279,19 @@ def _symbolic_estimator(config: PaperEstimator, adapt: bool = True):
     )
 
 
+def _same_outputs(py, py_ctx, sym, sym_ctx, f_c: float, x: float) -> None:
+    """Feed (f_c, x) to the Python estimator (f_d = 20 N) and to its symbolic diagram; assert
+    their outputs equal."""
+    py.GetInputPort("f_d").FixValue(py_ctx, [20.0])
+    for system, ctx in ((py, py_ctx), (sym, sym_ctx)):
+        system.GetInputPort("f_c").FixValue(ctx, [f_c])
+        system.GetInputPort("x").FixValue(ctx, [x])
+    for name in ("x_r_hat", "estimates"):
+        np.testing.assert_allclose(
+            sym.GetOutputPort(name).Eval(sym_ctx), py.GetOutputPort(name).Eval(py_ctx), rtol=1e-15
+        )
+
+
 def _estimator_diagram(add):
     """A diagram of the estimator that ``add(builder)`` adds, its ports exported by name."""
     from pydrake.systems.framework import DiagramBuilder
@@ -318,14 +324,7 @@ def test_symbolic_estimator_equals_adaptive_estimator(state, f_c, x, adapt):
     py = AdaptiveEstimator(prior, adapt, 0.5, 0.002)
     sym = _symbolic_estimator(prior, adapt)
     py_ctx, sym_ctx = py.CreateDefaultContext(), sym.CreateDefaultContext()
-    py.GetInputPort("f_d").FixValue(py_ctx, [20.0])
-    for system, ctx in ((py, py_ctx), (sym, sym_ctx)):
-        system.GetInputPort("f_c").FixValue(ctx, [f_c])
-        system.GetInputPort("x").FixValue(ctx, [x])
-    for name in ("x_r_hat", "estimates"):
-        np.testing.assert_allclose(
-            sym.GetOutputPort(name).Eval(sym_ctx), py.GetOutputPort(name).Eval(py_ctx), rtol=1e-15
-        )
+    _same_outputs(py, py_ctx, sym, sym_ctx, f_c, x)
     sym_next = sym.EvalUniquePeriodicDiscreteUpdate(sym_ctx).get_vector(0).CopyToVector()
     if not adapt:  # AC: the Python estimator declares no update; the symbolic one holds
         np.testing.assert_array_equal(sym_next, [0.0, 0.0])
