@@ -4,6 +4,11 @@
 SafetySupervisor, always on here) to whatever driver answers on the channels of
 :mod:`usdrake.lcm`: a robot, or ``usdrake driver``. Ground truth does not exist on
 hardware: ``x_e`` and ``f_c_true`` are None (the logger then records the measured ``f_c``).
+
+Timing: a message handled between two ``AdvanceTo`` calls makes its ``LcmSubscriberSystem``
+ask for an update "now", which the simulator takes as a step of its own after the tick's
+periodic updates: two simulator steps per controller tick, and the updates at t_k use the
+driver's sample of t_(k-1) (the loop's one-tick bus lag).
 """
 
 from __future__ import annotations
