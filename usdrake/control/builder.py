@@ -126,7 +126,7 @@ def add_force_controller(
         estimator, f_c, x, x_r_hat, estimates = add_symbolic_rls(
             builder, loop.estimator, loop.contact_threshold, loop.period, loop.f_d
         )
-    elif sampled:
+    elif sampled and (isinstance(loop.estimator, PaperEstimator) or not loop.adapts):
         from usdrake.control.adaptive_estimator import add_symbolic_estimator
 
         est = loop.estimator if loop.adapts else held_prior(loop.estimator)
