@@ -50,9 +50,10 @@ class RlsConstants:
             float(c.k_e_hat_max),
         )
 
-    def initial_state(self, c: RlsEstimator) -> list[float]:
-        """[f_0, k_e, P00, P01, P11] at the start: the prior."""
-        return [0.0, float(c.k_e_hat0), float(c.p0_f), 0.0, float(c.p0_k)]
+
+def rls_prior(c: RlsEstimator) -> list[float]:
+    """The RLS state [f_0, k_e, P00, P01, P11] at the start: the prior of ``c``."""
+    return [0.0, float(c.k_e_hat0), float(c.p0_f), 0.0, float(c.p0_k)]
 
 
 def rls_estimates(f_0, k_e, k: RlsConstants, where=pick) -> tuple:
@@ -78,6 +79,7 @@ def rls_step(state, f_c, x, k: RlsConstants, where=pick) -> tuple:
     eps = f_c - (phi0 * f_0 + phi1 * k_e)
     in_f_0 = f_0 + g0 * eps
     in_k_e = clamp(k_e + g1 * eps, k.k_min, k.k_max, where)
+    # P = P - K phi' P + T diag(q_f, q_k), symmetrised (the off-diagonal's + 0.0 is q's zero)
     in_p00 = p00 - g0 * pp0 + k.q_f
     in_p01 = 0.5 * ((p01 - g0 * pp1 + 0.0) + (p01 - g1 * pp0 + 0.0))
     in_p11 = p11 - g1 * pp1 + k.q_k
@@ -149,7 +151,7 @@ def RecursiveLeastSquaresEstimator_(T):
             self.f_c_port = self.DeclareVectorInputPort("f_c", 1)
             self.x_port = self.DeclareVectorInputPort("x", 1)
             self.f_d_port = self.DeclareVectorInputPort("f_d", 1)
-            self.DeclareDiscreteState(BasicVector_[T](self.law.initial_state(config)))
+            self.DeclareDiscreteState(BasicVector_[T](rls_prior(config)))
             self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
             f_d_ticket = self.input_port_ticket(self.f_d_port.get_index())
             self.DeclareVectorOutputPort(
@@ -213,7 +215,7 @@ def add_symbolic_rls(
     if not time_step > 0.0:
         raise ValueError(f"time_step = {time_step!r} must be > 0 s")
     law = RlsConstants.of(config, contact_threshold, time_step)
-    s0 = law.initial_state(config)
+    s0 = rls_prior(config)
     delta = [Variable(n) for n in ("df_0", "dk_e", "dP00", "dP01", "dP11")]
     f_c, x = Variable("f_c"), Variable("x")
     state = [d + v for d, v in zip(delta, s0, strict=True)]
